@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.20)
+project(granheat VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# Release at -O3, portable unless the user opts in to the host ISA.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+option(GRANHEAT_NATIVE "Compile for the host CPU (-march=native)" OFF)
+option(GRANHEAT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(GRANHEAT_WERROR "Treat warnings in the project's own code as errors" OFF)
+option(GRANHEAT_TESTS "Build the unit tests" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode sunlinsolklu sunmatrixsparse nvecserial)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+set(GRANHEAT_WARNINGS -Wall -Wextra -Wpedantic)
+if(GRANHEAT_WERROR)
+  list(APPEND GRANHEAT_WARNINGS -Werror)
+endif()
+
+file(GLOB_RECURSE GRANHEAT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
+
+add_library(granheat_core STATIC ${GRANHEAT_SOURCES})
+target_include_directories(granheat_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(granheat_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(granheat_core PUBLIC GRANHEAT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(granheat_core PUBLIC
+  Eigen3::Eigen
+  SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
+  ${HDF5_C_LIBRARIES}
+  tomlplusplus::tomlplusplus
+  OpenMP::OpenMP_CXX)
+target_compile_options(granheat_core PRIVATE ${GRANHEAT_WARNINGS})
+
+if(GRANHEAT_NATIVE)
+  target_compile_options(granheat_core PUBLIC -march=native)
+endif()
+if(GRANHEAT_SANITIZE)
+  target_compile_options(granheat_core PUBLIC -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(granheat_core PUBLIC -fsanitize=address,undefined)
+endif()
+
+add_executable(granheat src/main.cpp)
+target_link_libraries(granheat PRIVATE granheat_core CLI11::CLI11)
+target_compile_options(granheat PRIVATE ${GRANHEAT_WARNINGS})
+
+if(GRANHEAT_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB GRANHEAT_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(granheat_tests ${GRANHEAT_TEST_SOURCES})
+  target_link_libraries(granheat_tests PRIVATE granheat_core GTest::gtest GTest::gtest_main)
+  target_compile_options(granheat_tests PRIVATE ${GRANHEAT_WARNINGS})
+  target_compile_definitions(granheat_tests PRIVATE
+    GRANHEAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    GRANHEAT_BINARY="$<TARGET_FILE:granheat>")
+  add_dependencies(granheat_tests granheat)
+  gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
+endif()

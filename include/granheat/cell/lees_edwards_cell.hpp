@@ -1,0 +1,104 @@
+#pragma once
+// LeesEdwardsCell: the triply periodic box with a Lees-Edwards shift across
+// the y boundary. The only place that computes images and wraps positions.
+//
+// Convention (PHYSICS.md 2): flow along x, gradient along y, vorticity along z.
+// The image of a grain one cell height above (k = +1) sits at
+//   x + k (s, Ly, 0) and moves with v + k gamma_dot Ly e_x,
+// with s = shear_offset in [0, Lx), advanced as ds/dt = gamma_dot Ly(t).
+// The height Ly breathes to hold sigma_yy; grains follow affinely, so the
+// relative velocity of a pair also carries the affine dilation rate
+// (dLy/dt / Ly) r_y e_y, which includes the dLy/dt jump across the boundary.
+#include <cmath>
+
+#include "granheat/core/types.hpp"
+
+namespace granheat {
+
+struct PairImage {
+  Vec3 branch;         // r_c = x_j(nearest image) - x_i
+  int image_y = 0;     // k: the image of j used is k cells above
+};
+
+class LeesEdwardsCell {
+ public:
+  LeesEdwardsCell() = default;
+  LeesEdwardsCell(const Vec3& lengths, Real shear_rate) : length_(lengths), shear_rate_(shear_rate) {}
+
+  [[nodiscard]] const Vec3& lengths() const { return length_; }
+  [[nodiscard]] Real volume() const { return length_.prod(); }
+  [[nodiscard]] Real shear_offset() const { return shear_offset_; }
+  [[nodiscard]] Real shear_rate() const { return shear_rate_; }
+  [[nodiscard]] Real height_rate() const { return length_rate_.y(); }  // dLy/dt
+  [[nodiscard]] const Vec3& length_rate() const { return length_rate_; }  // dL/dt per axis
+
+  void set_shear_rate(Real gamma_dot) { shear_rate_ = gamma_dot; }
+  void set_shear_offset(Real s) { shear_offset_ = wrap_periodic(s, length_.x()); }
+  void set_height_rate(Real rate) { length_rate_ = Vec3(0.0, rate, 0.0); }
+  // Rates of all three lengths (isotropic compression during preparation).
+  void set_length_rate(const Vec3& rate) { length_rate_ = rate; }
+  // New height; the caller moves the grains affinely (see dilate_y).
+  void set_height(Real ly) { length_.y() = ly; }
+  void set_lengths(const Vec3& l) { length_ = l; shear_offset_ = wrap_periodic(shear_offset_, l.x()); }
+
+  // ds/dt = gamma_dot Ly(t), wrapped modulo Lx (PHYSICS.md 2, pitfalls).
+  void advance_shear(Real dt) {
+    shear_offset_ = wrap_periodic(shear_offset_ + shear_rate_ * length_.y() * dt, length_.x());
+  }
+
+  // Nearest Lees-Edwards image of x_j seen from x_i. Valid when the pair
+  // distance is below half of every cell length (checked at setup).
+  [[nodiscard]] PairImage nearest_image(const Vec3& xi, const Vec3& xj) const {
+    PairImage p;
+    Vec3 d = xj - xi;
+    const Real k = -std::round(d.y() / length_.y());
+    d.y() += k * length_.y();
+    d.x() += k * shear_offset_;
+    d.x() -= length_.x() * std::round(d.x() / length_.x());
+    d.z() -= length_.z() * std::round(d.z() / length_.z());
+    p.branch = d;
+    p.image_y = static_cast<int>(k);
+    return p;
+  }
+
+  // Velocity of j's image minus v_j, plus the affine dilation of the branch
+  // (diag(dL/dt / L) r_c): add to (v_j - v_i) to get the relative velocity of
+  // the pair centres.
+  [[nodiscard]] Vec3 relative_velocity_offset(const PairImage& p) const {
+    Vec3 dv = length_rate_.cwiseQuotient(length_).cwiseProduct(p.branch);
+    dv.x() += p.image_y * shear_rate_ * length_.y();
+    return dv;
+  }
+
+  // Mean shear flow gamma_dot (y - Ly/2) e_x: zero mean momentum, and the
+  // reference for the kinetic stress v' = v - streaming velocity.
+  [[nodiscard]] Real streaming_velocity(Real y) const { return shear_rate_ * (y - 0.5 * length_.y()); }
+
+  // Bring a grain back into [0, L) in every direction; crossing the y
+  // boundary shifts x by the offset and v_x by the velocity jump.
+  void wrap(Vec3& x, Vec3& v) const {
+    if (x.y() >= length_.y() || x.y() < 0.0) {
+      const Real k = std::floor(x.y() / length_.y());
+      x.y() -= k * length_.y();
+      x.x() -= k * shear_offset_;
+      v.x() -= k * shear_rate_ * length_.y();
+      if (x.y() >= length_.y()) x.y() = 0.0;  // round-off at the edge
+    }
+    x.x() = wrap_periodic(x.x(), length_.x());
+    x.z() = wrap_periodic(x.z(), length_.z());
+  }
+
+  static Real wrap_periodic(Real v, Real l) {
+    Real w = v - l * std::floor(v / l);
+    if (w >= l) w -= l;  // v slightly negative rounds up to l
+    return w;
+  }
+
+ private:
+  Vec3 length_ = Vec3::Ones();
+  Real shear_offset_ = 0.0;
+  Real shear_rate_ = 0.0;
+  Vec3 length_rate_ = Vec3::Zero();
+};
+
+}  // namespace granheat

@@ -1,0 +1,35 @@
+#pragma once
+// ContactTable: the pair list in use plus the per-pair contact history
+// (tangential displacement, rolling and twist angles) as flat arrays.
+//
+// History follows the pair (i < j), not the list slot: at every neighbour-list
+// rebuild the new sorted pair list is merged with the old one in one linear
+// pass, carrying the history of pairs present in both. A pair that left the
+// list was beyond cutoff + skin, hence not in contact, so its history is
+// correctly forgotten. History is also reset when a pair separates.
+#include <vector>
+
+#include "granheat/core/types.hpp"
+
+namespace granheat {
+
+struct ContactTable {
+  std::vector<Index> first, second;
+  std::vector<Vec3> tangential_displacement;
+  std::vector<Vec3> rolling_angle;
+  std::vector<Real> twist_angle;
+
+  [[nodiscard]] std::size_t size() const { return first.size(); }
+
+  // Replace the pair list by (new_first, new_second), both sorted by
+  // (first, second), keeping history of surviving pairs.
+  void assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second);
+
+  void reset_history(std::size_t c) {
+    tangential_displacement[c].setZero();
+    rolling_angle[c].setZero();
+    twist_angle[c] = 0.0;
+  }
+};
+
+}  // namespace granheat

@@ -1,0 +1,14 @@
+#pragma once
+// Basic numeric types shared by every module.
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
+#include <cstdint>
+
+namespace granheat {
+
+using Real = double;
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+using Index = std::int32_t;
+
+}  // namespace granheat

@@ -1,0 +1,92 @@
+#pragma once
+// RAII wrapper over the HDF5 C API. This is the only code that calls H5*
+// functions; everything else reads and writes results through this class.
+// Every failure is a granheat::IoError naming the file and the object path.
+//
+// Object paths are absolute ("/timeseries/strain"); "/" is the root group.
+// Doubles are stored as IEEE F64LE, integers as signed 64-bit little-endian,
+// strings as variable-length UTF-8 (h5py reads them as str). Arrays are
+// row-major (C order), as h5py/numpy expect.
+#include <concepts>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace granheat::io {
+
+class Hdf5File {
+ public:
+  static Hdf5File create(const std::string& path);  // create or truncate
+  static Hdf5File open_read(const std::string& path);
+  static Hdf5File open_readwrite(const std::string& path);
+
+  Hdf5File(Hdf5File&& other) noexcept;
+  Hdf5File& operator=(Hdf5File&& other) noexcept;
+  Hdf5File(const Hdf5File&) = delete;
+  Hdf5File& operator=(const Hdf5File&) = delete;
+  ~Hdf5File();  // closes the file
+
+  const std::string& path() const { return path_; }
+
+  // True if a group or dataset lives at object_path. False (no error) when an
+  // intermediate group is missing or is not a group.
+  bool exists(const std::string& object_path) const;
+  // Creates missing intermediate groups; fine if the group already exists.
+  void create_group(const std::string& group_path);
+  std::vector<std::string> list_children(const std::string& group_path) const;  // sorted names
+
+  // Scalar attributes on a group or dataset; an existing attribute of the
+  // same name is replaced (whatever its type was).
+  void set_attribute(const std::string& object_path, const std::string& name, double value);
+  void set_attribute(const std::string& object_path, const std::string& name, std::int64_t value);
+  void set_attribute(const std::string& object_path, const std::string& name, const std::string& value);
+  // Any other integer type (int, std::size_t, ...) would be ambiguous between
+  // the double and int64 overloads; store it as int64.
+  template <std::integral T>
+    requires(!std::same_as<T, bool> && !std::same_as<T, std::int64_t>)
+  void set_attribute(const std::string& object_path, const std::string& name, T value) {
+    set_attribute(object_path, name, static_cast<std::int64_t>(value));
+  }
+  void set_attribute(const std::string& object_path, const std::string& name, const char* value) {
+    set_attribute(object_path, name, std::string(value));
+  }
+  // The stored type class must match (float / integer / string), else IoError.
+  double read_attribute_double(const std::string& object_path, const std::string& name) const;
+  std::int64_t read_attribute_int(const std::string& object_path, const std::string& name) const;
+  std::string read_attribute_string(const std::string& object_path, const std::string& name) const;
+
+  // Fixed-size dataset; intermediate groups are created and an existing
+  // dataset at `path` is replaced. The product of `shape` must equal
+  // data.size(); shape {} is a scalar, zero extents (e.g. {0, 3}) are allowed.
+  void write_dataset(const std::string& path, std::span<const double> data,
+                     const std::vector<std::uint64_t>& shape);
+  void write_dataset(const std::string& path, std::span<const std::int64_t> data,
+                     const std::vector<std::uint64_t>& shape);
+
+  // Time series: dataset of shape (T, row_shape...) growing along dim 0. The
+  // first call creates it (chunked, unlimited dim 0); later calls must pass
+  // the same row_shape. row_shape {} gives shape (T); {3} gives (T, 3).
+  void append_row(const std::string& path, std::span<const double> row,
+                  const std::vector<std::uint64_t>& row_shape);
+
+  // Read a whole dataset (converted to the native type); the stored type
+  // class must be float / integer respectively. `shape` receives the extents.
+  std::vector<double> read_double(const std::string& path,
+                                  std::vector<std::uint64_t>* shape = nullptr) const;
+  std::vector<std::int64_t> read_int(const std::string& path,
+                                     std::vector<std::uint64_t>* shape = nullptr) const;
+
+  // Write everything buffered to disk, so the file is consistent and readable
+  // even if the process is killed before closing it.
+  void flush();
+
+ private:
+  Hdf5File(std::string path, std::int64_t file_id) : path_(std::move(path)), file_(file_id) {}
+
+  std::string path_;
+  std::int64_t file_ = -1;  // hid_t; kept as int64 so this header needs no hdf5.h
+};
+
+}  // namespace granheat::io

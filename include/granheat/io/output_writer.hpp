@@ -1,0 +1,42 @@
+#pragma once
+// OutputWriter: the HDF5 output schema (README "Output schema"). Written
+// incrementally and flushed after every row and snapshot, so a killed run
+// leaves a file readable up to its last flush.
+//
+//   /                 attrs granheat_version, config (resolved TOML), and the
+//                     derived parameters (kappa, inertial_number, shear_rate,
+//                     normal_stress, time_step, contact_time, damping_ratio)
+//   /timeseries/NAME  one extendable dataset per quantity (T, T x 3, T x 3 x 3)
+//   /snapshots/NNNNNN grains, tensors and contacts at one instant
+// Tensors are stored row-major: element [a][b] is T_ab.
+#include <string>
+
+#include "granheat/io/hdf5_file.hpp"
+#include "granheat/measure/contact_sums.hpp"
+#include "granheat/measure/measurement.hpp"
+#include "granheat/scenario/config.hpp"
+#include "granheat/state/particles.hpp"
+
+namespace granheat {
+
+class OutputWriter {
+ public:
+  OutputWriter(const std::string& path, const Config& config, const DerivedParameters& derived);
+
+  void append(const Measurement& m);
+  void write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& contacts);
+  void set_attribute(const std::string& name, double value) { file_.set_attribute("/", name, value); }
+  void set_attribute(const std::string& name, const std::string& value) { file_.set_attribute("/", name, value); }
+  void flush() { file_.flush(); }
+  [[nodiscard]] long snapshots() const { return snapshots_; }
+  [[nodiscard]] io::Hdf5File& file() { return file_; }
+
+ private:
+  void append_scalar(const std::string& name, double v);
+  void append_vector(const std::string& name, const Vec3& v);
+  void append_tensor(const std::string& name, const Mat3& t);
+  io::Hdf5File file_;
+  long snapshots_ = 0;
+};
+
+}  // namespace granheat

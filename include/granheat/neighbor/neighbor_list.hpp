@@ -1,0 +1,58 @@
+#pragma once
+// Linked cells + half Verlet list with skin for the Lees-Edwards cell.
+//
+// The list holds every pair (i < j) whose nearest-image distance is below
+// cutoff + skin at build time; images are recomputed per step by the cell, so
+// the list stays valid for any shear offset and height as long as no pair can
+// have closed in by more than the skin since the build. That is checked with
+// the peculiar displacements (relative to the affine shear and dilation of
+// the cell): a pair's separation changes by at most
+//   |d'_i| + |d'_j| + (|d_gamma| + |d_eps_y|) * (cutoff + skin)
+// where d_gamma = (shift of the offset since the build) / Ly is the affine
+// shear strain, which is also exactly the Lees-Edwards shift across the y
+// boundary (so shifted columns need no special case in the criterion).
+// The cell search across the y boundary visits the x columns under the shifted
+// image (up to four), for any offset in [0, Lx).
+#include <vector>
+
+#include "granheat/cell/lees_edwards_cell.hpp"
+#include "granheat/core/types.hpp"
+#include "granheat/state/particles.hpp"
+
+namespace granheat {
+
+class NeighborList {
+ public:
+  NeighborList() = default;
+  NeighborList(Real cutoff, Real skin) : cutoff_(cutoff), skin_(skin) {}
+
+  // Rebuilds from scratch. Throws if the cell is smaller than twice the list
+  // radius in some direction (nearest images would not be unique).
+  void build(const Particles& particles, const LeesEdwardsCell& cell);
+  // total_shear_displacement: the unwrapped integral of gamma_dot Ly dt.
+  [[nodiscard]] bool needs_rebuild(const Particles& particles, const LeesEdwardsCell& cell,
+                                   Real total_shear_displacement) const;
+  // Records the shear displacement at build time (call right after build).
+  void set_reference_shear(Real total_shear_displacement) { shear_at_build_ = total_shear_displacement; }
+
+  [[nodiscard]] const std::vector<Index>& first() const { return first_; }
+  [[nodiscard]] const std::vector<Index>& second() const { return second_; }
+  [[nodiscard]] std::size_t size() const { return first_.size(); }
+  [[nodiscard]] Real cutoff() const { return cutoff_; }
+  [[nodiscard]] Real skin() const { return skin_; }
+  [[nodiscard]] Real radius() const { return cutoff_ + skin_; }
+  [[nodiscard]] long builds() const { return builds_; }
+
+ private:
+  Real cutoff_ = 1.0;
+  Real skin_ = 0.3;
+  std::vector<Index> first_, second_;  // sorted by (first, second), first < second
+  std::vector<Vec3> position_at_build_;
+  Vec3 length_at_build_ = Vec3::Ones();
+  Real shear_at_build_ = 0.0;
+  long builds_ = 0;
+  // Scratch (kept to avoid reallocation).
+  std::vector<Index> cell_head_, cell_next_;
+};
+
+}  // namespace granheat

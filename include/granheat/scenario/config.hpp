@@ -1,0 +1,119 @@
+#pragma once
+// Typed, validated run configuration. Only scenario/ touches TOML: the rest of
+// the code sees these structs. Every field has the documented default; the
+// parser rejects unknown keys, wrong types, out-of-range and contradictory
+// values with a ConfigError naming the dotted key.
+#include <array>
+#include <cstdint>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace granheat {
+
+struct MaterialConfig {
+  double youngs_modulus = 1.0;                 // E
+  double density = 6.0 / std::numbers::pi;     // rho (natural units: m = 1 for d = 1)
+  double conductivity = 1.0;                   // ks
+  double heat_capacity = 1.0;                  // c_p, per unit mass
+  double friction = 0.4;                       // mu (Coulomb)
+  double restitution = 0.5;                    // e, sets the normal damping
+  bool rolling = true;                         // rolling resistance on/off
+  bool twisting = true;                        // twist resistance on/off
+  double rolling_limit = 1.0;                  // |Gamma_r| <= rolling_limit * a * Fn
+  double twisting_limit = 8.0 / 15.0;          // |Gamma_t| <= twisting_limit * mu * a * Fn
+  double tangential_damping = 0.0;             // damping ratio of the tangential spring (default off)
+};
+
+struct GrainsConfig {
+  std::int64_t count = 1000;
+  double diameter = 1.0;        // mean diameter d
+  double polydispersity = 0.2;  // diameters uniform in [d(1-p), d(1+p)]
+  std::uint64_t seed = 1;
+};
+
+struct LoadingConfig {
+  // Exactly one of each pair is given; the other is derived (PHYSICS.md 2).
+  std::optional<double> kappa;            // sigma_yy / E
+  std::optional<double> normal_stress;    // sigma_yy
+  std::optional<double> inertial_number;  // I = gamma_dot sqrt(m / (d sigma_yy))
+  std::optional<double> shear_rate;       // gamma_dot
+  double strain = 6.0;                    // total shear strain after preparation
+};
+
+struct CellConfig {
+  std::array<double, 3> aspect = {1.0, 1.0, 1.0};  // Lx : Ly : Lz of the dense cell
+  double initial_solid_fraction = 0.3;             // loose random start
+  double mass_factor = 0.1;    // Ly-control inertia as a fraction of the total grain mass
+  double damping_ratio = 1.0;  // Ly-control damping relative to critical
+};
+
+struct PreparationConfig {
+  // Isotropic compression of the loose state to the target stress, then
+  // relaxation at constant sigma_yy; both in units of the shear time 1/gamma_dot
+  // are avoided: times here are in Hertz contact times at the target stress.
+  double compression_time = 2000.0;  // max duration of the compression, contact times
+  double relax_time = 200.0;         // relaxation at the target stress, contact times
+};
+
+struct NumericsConfig {
+  double time_step_fraction = 0.05;  // dt = fraction * Hertz contact time at sigma_yy
+  double skin = 0.3;                 // Verlet skin, in mean diameters
+  int threads = 0;                   // 0: OpenMP default
+};
+
+struct ThermalConfig {
+  bool enabled = false;
+  std::string integrator = "explicit";          // explicit | cvode | steady
+  std::array<double, 3> gradient = {0, 0, 0};   // imposed macroscopic gradient G
+  bool measure_tensor = false;                  // three fields, G along x, y, z
+  double time_scale = 1.0;                      // factor on the heat capacity
+  double relative_tolerance = 1e-6;             // cvode
+  double absolute_tolerance = 1e-10;            // cvode
+};
+
+struct OutputConfig {
+  std::string file = "granheat.h5";
+  double every_strain = 0.02;          // timeseries interval
+  double snapshot_every_strain = 0.1;  // snapshot interval (0: none)
+  double progress_every_seconds = 2.0; // progress line interval on a terminal
+};
+
+struct Config {
+  MaterialConfig material;
+  GrainsConfig grains;
+  LoadingConfig loading;
+  CellConfig cell;
+  PreparationConfig preparation;
+  NumericsConfig numerics;
+  ThermalConfig thermal;
+  OutputConfig output;
+};
+
+// Quantities derived once from a valid config (PHYSICS.md 1-2).
+struct DerivedParameters {
+  double grain_mass = 0;          // m = rho pi d^3 / 6 of the mean diameter
+  double normal_stress = 0;       // sigma_yy target
+  double shear_rate = 0;          // gamma_dot
+  double kappa = 0;               // sigma_yy / E
+  double inertial_number = 0;     // I
+  double damping_ratio = 0;       // zeta of the normal damping, from e
+  double contact_time = 0;        // Hertz contact time at the target stress
+  double time_step = 0;
+};
+
+// Parse TOML text. `overrides` are "section.key=value" strings (value in TOML
+// syntax), applied before validation. `source` names the text in messages.
+Config parse_config(const std::string& toml_text, const std::vector<std::string>& overrides = {},
+                    const std::string& source = "<config>");
+Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
+// The fully resolved config (defaults filled) as TOML text; parse_config of it
+// returns an equal Config.
+std::string config_to_toml(const Config& config);
+// Every dotted key the parser accepts ("material.friction", ...), in the order
+// config_to_toml writes them.
+std::vector<std::string> config_keys();
+DerivedParameters derive_parameters(const Config& config);
+
+}  // namespace granheat

@@ -1,0 +1,136 @@
+#include "granheat/app/run.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+#include <sstream>
+
+#include "granheat/app/simulation.hpp"
+#include "granheat/core/error.hpp"
+#include "granheat/io/output_writer.hpp"
+
+namespace granheat {
+
+namespace {
+
+std::string format(const char* fmt, auto... args) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
+
+long steps_for(double strain, double strain_per_step) {
+  return std::max(1L, std::lround(strain / strain_per_step));
+}
+
+}  // namespace
+
+std::string describe(const Config& config) {
+  const DerivedParameters d = derive_parameters(config);
+  std::ostringstream s;
+  s << format("grains %lld, mean diameter %g, polydispersity %g, seed %llu\n",
+              static_cast<long long>(config.grains.count), config.grains.diameter, config.grains.polydispersity,
+              static_cast<unsigned long long>(config.grains.seed));
+  s << format("sigma_yy %g (kappa %g), gamma_dot %g (I %g), strain %g\n", d.normal_stress, d.kappa, d.shear_rate,
+              d.inertial_number, config.loading.strain);
+  s << format("grain mass %g, Hertz contact time %g, time step %g (%g of it)\n", d.grain_mass, d.contact_time,
+              d.time_step, config.numerics.time_step_fraction);
+  s << format("restitution %g -> normal damping ratio %g (calibrated for Hertz)\n", config.material.restitution,
+              d.damping_ratio);
+  if (d.shear_rate > 0)
+    s << format("shear steps %ld\n", std::lround(config.loading.strain / (d.shear_rate * d.time_step)));
+  return s.str();
+}
+
+RunSummary run_simulation(const Config& config, std::ostream& log) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
+  const bool tty = isatty(STDERR_FILENO) != 0;
+
+  const DerivedParameters derived = derive_parameters(config);
+  if (config.loading.strain > 0 && derived.shear_rate <= 0)
+    throw ConfigError("loading.shear_rate", "a zero shear rate never reaches loading.strain > 0");
+  log << describe(config) << std::flush;
+
+  // Open the output first: an unwritable path fails before any work.
+  OutputWriter out(config.output.file, config, derived);
+  Simulation sim(config);
+  sim.prepare([&](const char* phase, Real ratio) {
+    log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
+  });
+  out.set_attribute("preparation_time", sim.time());
+  sim.start_shear();
+
+  const double strain_per_step = derived.shear_rate * sim.time_step();
+  const long total_steps = config.loading.strain > 0 ? steps_for(config.loading.strain, strain_per_step) : 0;
+  const long row_every = steps_for(config.output.every_strain, strain_per_step);
+  const long snap_every =
+      config.output.snapshot_every_strain > 0 ? steps_for(config.output.snapshot_every_strain, strain_per_step) : 0;
+  const double target = derived.normal_stress;
+
+  RunSummary summary;
+  const double shear_start = wall();
+  double last_progress = shear_start;
+  long next_report_decile = 1;
+  for (long s = 1; s <= total_steps; ++s) {
+    const bool row = s % row_every == 0 || s == total_steps;
+    const bool snap = snap_every > 0 && (s % snap_every == 0 || s == total_steps);
+    if (!row && !snap) {
+      sim.step();
+      continue;
+    }
+    ContactRecorder recorder;
+    const Measurement m = sim.step_and_measure(snap ? &recorder : nullptr);
+    {
+      auto t = sim.timers().time(Phase::Output);
+      if (row) {
+        out.append(m);
+        ++summary.rows;
+      }
+      if (snap) {
+        out.write_snapshot(m, sim.particles(), recorder);
+        ++summary.snapshots;
+      }
+    }
+    const double now = wall();
+    const bool decile = s * 10 >= next_report_decile * total_steps;
+    if ((tty && now - last_progress >= config.output.progress_every_seconds) || (!tty && decile) ||
+        s == total_steps) {
+      if (decile) ++next_report_decile;
+      const double rate = static_cast<double>(s) / std::max(1e-9, now - shear_start);
+      log << format("%sstrain %6.3f  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g  %8.0f steps/s%s",
+                    tty ? "\r" : "", m.strain, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
+                    m.k_sum(1, 1), rate, tty ? "   " : "\n")
+          << std::flush;
+      last_progress = now;
+    }
+  }
+  if (tty) log << "\n";
+
+  const double shear_wall = wall() - shear_start;
+  summary.shear_steps = total_steps;
+  summary.wall_seconds = wall();
+  const double grain_steps = static_cast<double>(total_steps) * static_cast<double>(sim.particles().size());
+  summary.microseconds_per_grain_step = grain_steps > 0 ? 1e6 * shear_wall / grain_steps : 0.0;
+  out.set_attribute("wall_seconds", summary.wall_seconds);
+  out.set_attribute("microseconds_per_grain_step", summary.microseconds_per_grain_step);
+  out.flush();
+
+  log << format("done: %ld shear steps, %ld rows, %ld snapshots, %ld list builds, wall %.1f s (shear %.1f s)\n",
+                total_steps, summary.rows, summary.snapshots, sim.neighbors().builds(), summary.wall_seconds,
+                shear_wall);
+  log << format("performance: %.3f us per grain-step, %.3g grain-steps/s\n", summary.microseconds_per_grain_step,
+                shear_wall > 0 ? grain_steps / shear_wall : 0.0);
+  const double total = sim.timers().total();
+  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
+    const double sec = sim.timers().seconds(static_cast<Phase>(p));
+    if (sec > 0)
+      log << format("  %-15s %8.2f s  %5.1f%%\n", std::string(kPhaseNames[p]).c_str(), sec, 100.0 * sec / total);
+  }
+  return summary;
+}
+
+}  // namespace granheat

@@ -1,0 +1,119 @@
+#include "granheat/app/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "granheat/core/error.hpp"
+#include "granheat/scenario/sample.hpp"
+
+namespace granheat {
+
+Simulation::Simulation(const Config& config) : config_(config), derived_(derive_parameters(config)) {
+  particles_ = make_loose_packing(config_, cell_);
+  init();
+}
+
+Simulation::Simulation(const Config& config, Particles particles, const LeesEdwardsCell& cell)
+    : config_(config), derived_(derive_parameters(config)), particles_(std::move(particles)), cell_(cell) {
+  init();
+}
+
+void Simulation::init() {
+  model_ = ContactModel::from_material(config_.material, derived_.damping_ratio);
+  dt_ = derived_.time_step;
+  neighbors_ = NeighborList(particles_.max_diameter(), config_.numerics.skin * config_.grains.diameter);
+  // Affine modulus of the packing at the target stress (normal_stress_control.hpp).
+  const Real E = config_.material.youngs_modulus, d = config_.grains.diameter;
+  const Real overlap_ratio = std::pow(derived_.normal_stress / E, 2.0 / 3.0);  // dn*/d from F* = sigma d^2
+  control_.target = derived_.normal_stress;
+  control_.stiffness = 1.5 * derived_.normal_stress / overlap_ratio;
+  control_.mass = config_.cell.mass_factor * particles_.total_mass();
+  control_.damping_ratio = config_.cell.damping_ratio;
+  // Compression at an inertial number of 0.01 far from the target.
+  compression_rate_ = 0.01 * std::sqrt(d * derived_.normal_stress / derived_.grain_mass);
+  rebuild_neighbors();
+  compute_contact_forces(particles_, cell_, table_, model_, 0.0);
+}
+
+void Simulation::rebuild_neighbors() {
+  neighbors_.build(particles_, cell_);
+  neighbors_.set_reference_shear(total_shear_displacement_);
+  table_.assign_pairs(neighbors_.first(), neighbors_.second());
+}
+
+void Simulation::move_cell(Real dt) {
+  const Vec3 L = cell_.lengths();
+  switch (phase_) {
+    case SimulationPhase::Static:
+      return;
+    case SimulationPhase::Compression: {
+      // Isotropic strain rate, slowing down as the pressure nears the target.
+      const Real miss = std::clamp(1.0 - last_pressure_ / control_.target, -1.0, 1.0);
+      const Real rate = -compression_rate_ * miss;
+      cell_.set_length_rate(rate * L);
+      dilate(particles_, cell_, L * (1.0 + rate * dt));
+      return;
+    }
+    case SimulationPhase::Relaxation:
+    case SimulationPhase::Shear: {
+      const Real rate = control_.advance_rate(cell_.height_rate(), last_sigma_yy_, L, dt);
+      cell_.set_height_rate(rate);
+      Vec3 next = L;
+      next.y() += rate * dt;
+      dilate(particles_, cell_, next);
+      if (phase_ == SimulationPhase::Shear) {
+        total_shear_displacement_ += cell_.shear_rate() * cell_.lengths().y() * dt;
+        cell_.advance_shear(dt);
+      }
+      return;
+    }
+  }
+}
+
+void Simulation::prepare(const std::function<void(const char*, Real)>& report) {
+  const Real tc = derived_.contact_time;
+  phase_ = SimulationPhase::Compression;
+  const long max_compression = static_cast<long>(config_.preparation.compression_time * tc / dt_);
+  const long report_every = std::max(1L, static_cast<long>(50 * tc / dt_));
+  for (long s = 0; s < max_compression; ++s) {
+    step();
+    if (report && s % report_every == 0) report("compression", last_pressure_ / control_.target);
+    if (std::abs(last_pressure_ / control_.target - 1.0) < 0.02) break;
+    if (!std::isfinite(last_pressure_)) throw NumericalError("non-finite pressure during compression");
+  }
+  cell_.set_length_rate(Vec3::Zero());
+  phase_ = SimulationPhase::Relaxation;
+  const long relax = static_cast<long>(config_.preparation.relax_time * tc / dt_);
+  for (long s = 0; s < relax; ++s) {
+    step();
+    if (report && s % report_every == 0) report("relaxation", last_sigma_yy_ / control_.target);
+  }
+  if (report) report("prepared", last_sigma_yy_ / control_.target);
+}
+
+void Simulation::start_shear() {
+  cell_.set_shear_rate(derived_.shear_rate);
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    particles_.velocity[i].x() += cell_.streaming_velocity(particles_.position[i].y());
+  time_ = 0.0;
+  strain_ = 0.0;
+  phase_ = SimulationPhase::Shear;
+}
+
+Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
+  ContactSums sums(particles_.size());
+  if (recorder) {
+    auto both = observe_all(sums, *recorder);
+    step(both);
+  } else {
+    step(sums);
+  }
+  auto t = timers_.time(Phase::Measure);
+  Measurement m = measure_state(particles_, cell_, sums, time_, strain_);
+  if (!std::isfinite(m.kinetic_energy) || !std::isfinite(m.sigma.sum()))
+    throw NumericalError("non-finite state at step " + std::to_string(steps_) +
+                         ": the time step (numerics.time_step_fraction) is likely too large");
+  return m;
+}
+
+}  // namespace granheat

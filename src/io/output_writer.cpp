@@ -1,0 +1,119 @@
+#include "granheat/io/output_writer.hpp"
+
+#include <array>
+#include <cstdio>
+
+namespace granheat {
+
+namespace {
+
+std::array<double, 9> row_major(const Mat3& t) {
+  std::array<double, 9> a{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) a[3 * r + c] = t(r, c);
+  return a;
+}
+
+std::vector<double> flatten(const std::vector<Vec3>& v) {
+  std::vector<double> out;
+  out.reserve(3 * v.size());
+  for (const Vec3& x : v) out.insert(out.end(), {x.x(), x.y(), x.z()});
+  return out;
+}
+
+}  // namespace
+
+OutputWriter::OutputWriter(const std::string& path, const Config& config, const DerivedParameters& d)
+    : file_(io::Hdf5File::create(path)) {
+  file_.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
+  file_.set_attribute("/", "config", config_to_toml(config));
+  file_.set_attribute("/", "kappa", d.kappa);
+  file_.set_attribute("/", "inertial_number", d.inertial_number);
+  file_.set_attribute("/", "normal_stress", d.normal_stress);
+  file_.set_attribute("/", "shear_rate", d.shear_rate);
+  file_.set_attribute("/", "time_step", d.time_step);
+  file_.set_attribute("/", "contact_time", d.contact_time);
+  file_.set_attribute("/", "damping_ratio", d.damping_ratio);
+  file_.set_attribute("/", "grain_mass", d.grain_mass);
+  file_.create_group("/timeseries");
+  file_.create_group("/snapshots");
+  file_.flush();
+}
+
+void OutputWriter::append_scalar(const std::string& name, double v) {
+  file_.append_row("/timeseries/" + name, std::span<const double>(&v, 1), {});
+}
+void OutputWriter::append_vector(const std::string& name, const Vec3& v) {
+  file_.append_row("/timeseries/" + name, std::span<const double>(v.data(), 3), {3});
+}
+void OutputWriter::append_tensor(const std::string& name, const Mat3& t) {
+  const auto a = row_major(t);
+  file_.append_row("/timeseries/" + name, a, {3, 3});
+}
+
+void OutputWriter::append(const Measurement& m) {
+  append_scalar("time", m.time);
+  append_scalar("strain", m.strain);
+  append_scalar("Lx", m.lengths.x());
+  append_scalar("Ly", m.lengths.y());
+  append_scalar("Lz", m.lengths.z());
+  append_scalar("shear_offset", m.shear_offset);
+  append_scalar("volume", m.volume);
+  append_scalar("nu", m.solid_fraction);
+  append_scalar("Z", m.coordination);
+  append_scalar("Z_nonrattler", m.coordination_nonrattler);
+  append_scalar("rattler_fraction", m.rattler_fraction);
+  append_scalar("contacts", m.contacts);
+  append_scalar("kinetic_energy", m.kinetic_energy);
+  append_scalar("elastic_energy", m.elastic_energy);
+  append_tensor("sigma", m.sigma);
+  append_tensor("sigma_n", m.sigma_n);
+  append_tensor("sigma_t", m.sigma_t);
+  append_tensor("sigma_kin", m.sigma_kin);
+  append_tensor("k_sum", m.k_sum);
+  append_scalar("k1", m.principal_k.major);
+  append_scalar("k2", m.principal_k.minor);
+  append_scalar("beta_k", m.principal_k.beta_degrees);
+  append_scalar("sigma1", m.principal_sigma.major);
+  append_scalar("sigma2", m.principal_sigma.minor);
+  append_scalar("beta_sigma", m.principal_sigma.beta_degrees);
+  append_scalar("sigma_n1", m.principal_sigma_n.major);
+  append_scalar("sigma_n2", m.principal_sigma_n.minor);
+  append_scalar("beta_sigma_n", m.principal_sigma_n.beta_degrees);
+  file_.flush();
+}
+
+void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& c) {
+  char name[32];
+  std::snprintf(name, sizeof name, "/snapshots/%06ld", snapshots_);
+  const std::string g(name);
+  const auto n = static_cast<std::uint64_t>(p.size());
+  std::vector<std::int64_t> ids(p.id.begin(), p.id.end());
+  file_.write_dataset(g + "/ids", ids, {n});
+  file_.write_dataset(g + "/positions", flatten(p.position), {n, 3});
+  file_.write_dataset(g + "/velocities", flatten(p.velocity), {n, 3});
+  file_.write_dataset(g + "/angular_velocities", flatten(p.angular_velocity), {n, 3});
+  file_.write_dataset(g + "/diameters", p.diameter, {n});
+  file_.write_dataset(g + "/sigma", row_major(m.sigma), {3, 3});
+  file_.write_dataset(g + "/sigma_kin", row_major(m.sigma_kin), {3, 3});
+  file_.write_dataset(g + "/k_sum", row_major(m.k_sum), {3, 3});
+  const auto mc = static_cast<std::uint64_t>(c.first.size());
+  std::vector<std::int64_t> pairs;
+  pairs.reserve(2 * mc);
+  for (std::size_t k = 0; k < c.first.size(); ++k) pairs.insert(pairs.end(), {c.first[k], c.second[k]});
+  file_.write_dataset(g + "/contacts/pairs", pairs, {mc, 2});
+  file_.write_dataset(g + "/contacts/branch", flatten(c.branch), {mc, 3});
+  file_.write_dataset(g + "/contacts/contact_radius", c.contact_radius, {mc});
+  file_.write_dataset(g + "/contacts/normal_force", flatten(c.normal_force), {mc, 3});
+  file_.write_dataset(g + "/contacts/tangential_force", flatten(c.tangential_force), {mc, 3});
+  file_.set_attribute(g, "time", m.time);
+  file_.set_attribute(g, "strain", m.strain);
+  file_.set_attribute(g, "Lx", m.lengths.x());
+  file_.set_attribute(g, "Ly", m.lengths.y());
+  file_.set_attribute(g, "Lz", m.lengths.z());
+  file_.set_attribute(g, "shear_offset", m.shear_offset);
+  ++snapshots_;
+  file_.flush();
+}
+
+}  // namespace granheat

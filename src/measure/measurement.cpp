@@ -1,0 +1,77 @@
+#include "granheat/measure/measurement.hpp"
+
+namespace granheat {
+
+std::pair<Real, Real> nonrattler_coordination(std::size_t grains, const std::vector<std::pair<Index, Index>>& pairs) {
+  std::vector<Index> count(grains, 0);
+  for (const auto& [i, j] : pairs) {
+    ++count[i];
+    ++count[j];
+  }
+  std::vector<char> rattler(grains, 0);
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (std::size_t g = 0; g < grains; ++g)
+      if (!rattler[g] && count[g] < kRattlerContacts) {
+        rattler[g] = 1;
+        changed = true;
+      }
+    if (!changed) break;
+    std::fill(count.begin(), count.end(), 0);
+    for (const auto& [i, j] : pairs)
+      if (!rattler[i] && !rattler[j]) {
+        ++count[i];
+        ++count[j];
+      }
+  }
+  std::size_t kept = 0, contacts = 0;
+  for (std::size_t g = 0; g < grains; ++g) kept += rattler[g] ? 0 : 1;
+  for (const auto& [i, j] : pairs) contacts += (!rattler[i] && !rattler[j]) ? 1 : 0;
+  const Real z = kept > 0 ? 2.0 * static_cast<Real>(contacts) / static_cast<Real>(kept) : 0.0;
+  return {z, static_cast<Real>(kept)};
+}
+
+Mat3 kinetic_stress(const Particles& p, const LeesEdwardsCell& cell) {
+  Mat3 s = Mat3::Zero();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    Vec3 v = p.velocity[i];
+    v.x() -= cell.streaming_velocity(p.position[i].y());
+    s += p.mass[i] * v * v.transpose();
+  }
+  return s / cell.volume();
+}
+
+Measurement measure_state(const Particles& p, const LeesEdwardsCell& cell, const ContactSums& sums, Real time,
+                          Real strain) {
+  Measurement m;
+  m.time = time;
+  m.strain = strain;
+  m.lengths = cell.lengths();
+  m.shear_offset = cell.shear_offset();
+  m.volume = cell.volume();
+  m.solid_fraction = p.solid_volume() / m.volume;
+  const auto n = static_cast<Real>(p.size());
+  m.contacts = static_cast<Index>(sums.pairs.size());
+  m.coordination = 2.0 * static_cast<Real>(m.contacts) / n;
+  const auto [z_nr, kept] = nonrattler_coordination(p.size(), sums.pairs);
+  m.coordination_nonrattler = z_nr;
+  m.rattler_fraction = 1.0 - kept / n;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    Vec3 v = p.velocity[i];
+    v.x() -= cell.streaming_velocity(p.position[i].y());
+    m.kinetic_energy += 0.5 * p.mass[i] * v.squaredNorm() + 0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
+  }
+  m.elastic_energy = sums.elastic_energy;
+  m.sigma_n = sums.normal_stress_sum / m.volume;
+  m.sigma_t = sums.tangential_stress_sum / m.volume;
+  m.sigma = m.sigma_n + m.sigma_t;
+  m.sigma_kin = kinetic_stress(p, cell);
+  m.k_sum = sums.conductance_sum / m.volume;
+  m.principal_sigma = shear_plane_principal(m.sigma);
+  m.principal_sigma_n = shear_plane_principal(m.sigma_n);
+  m.principal_k = shear_plane_principal(m.k_sum);
+  return m;
+}
+
+}  // namespace granheat

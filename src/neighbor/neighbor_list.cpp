@@ -1,0 +1,129 @@
+#include "granheat/neighbor/neighbor_list.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "granheat/core/error.hpp"
+
+namespace granheat {
+
+namespace {
+
+int cell_index(Real x, Real width, int n) {
+  int c = static_cast<int>(std::floor(x / width));
+  c %= n;
+  if (c < 0) c += n;
+  return c;
+}
+
+}  // namespace
+
+void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell) {
+  const Vec3& L = cell.lengths();
+  const Real r = radius();
+  for (int a = 0; a < 3; ++a) {
+    if (L[a] < 2.0 * r) {
+      throw Error("cell length " + std::to_string(L[a]) + " along axis " + std::string(1, "xyz"[a]) +
+                  " is below twice the neighbour radius " + std::to_string(r) +
+                  ": use more grains (grains.count) or a smaller numerics.skin");
+    }
+  }
+  std::array<int, 3> nc;
+  Vec3 w;
+  for (int a = 0; a < 3; ++a) {
+    nc[a] = std::max(1, static_cast<int>(std::floor(L[a] / r)));
+    w[a] = L[a] / nc[a];
+  }
+  const std::size_t ncells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  auto flat = [&](int cx, int cy, int cz) { return (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx; };
+
+  const std::size_t n = p.size();
+  cell_head_.assign(ncells, -1);
+  cell_next_.assign(n, -1);
+  std::vector<int> grain_cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& x = p.position[i];
+    const std::size_t c =
+        flat(cell_index(x.x(), w.x(), nc[0]), cell_index(x.y(), w.y(), nc[1]), cell_index(x.z(), w.z(), nc[2]));
+    grain_cell[i] = static_cast<int>(c);
+    cell_next_[i] = cell_head_[c];
+    cell_head_[c] = static_cast<Index>(i);
+  }
+
+  // Stencil of each cell: the cells that can hold a j within r of any point of
+  // it, deduplicated (small cells counts wrap onto themselves).
+  std::vector<std::vector<int>> stencil(ncells);
+  const Real s = cell.shear_offset();
+  for (int cz = 0; cz < nc[2]; ++cz)
+    for (int cy = 0; cy < nc[1]; ++cy)
+      for (int cx = 0; cx < nc[0]; ++cx) {
+        std::vector<int>& st = stencil[flat(cx, cy, cz)];
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int ty = cy + dy;
+          // j in row ty is seen through the image k: x_j + k s must lie in
+          // [cx w - r, (cx+1) w + r].
+          const int k = ty < 0 ? -1 : (ty >= nc[1] ? 1 : 0);
+          const int wy = (ty % nc[1] + nc[1]) % nc[1];
+          int x_lo, x_hi;
+          if (k == 0) {
+            x_lo = cx - 1;
+            x_hi = cx + 1;
+          } else {
+            x_lo = static_cast<int>(std::floor((cx * w.x() - r - k * s) / w.x()));
+            x_hi = static_cast<int>(std::floor(((cx + 1) * w.x() + r - k * s) / w.x()));
+          }
+          for (int tx = x_lo; tx <= x_hi; ++tx)
+            for (int dz = -1; dz <= 1; ++dz) {
+              const int wx = (tx % nc[0] + nc[0]) % nc[0];
+              const int wz = ((cz + dz) % nc[2] + nc[2]) % nc[2];
+              st.push_back(static_cast<int>(flat(wx, wy, wz)));
+            }
+        }
+        std::sort(st.begin(), st.end());
+        st.erase(std::unique(st.begin(), st.end()), st.end());
+      }
+
+  first_.clear();
+  second_.clear();
+  const Real r2 = r * r;
+  std::vector<Index> row;
+  for (std::size_t i = 0; i < n; ++i) {
+    row.clear();
+    for (int c : stencil[grain_cell[i]])
+      for (Index j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
+        if (static_cast<std::size_t>(j) <= i) continue;
+        if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < r2) row.push_back(j);
+      }
+    std::sort(row.begin(), row.end());
+    for (Index j : row) {
+      first_.push_back(static_cast<Index>(i));
+      second_.push_back(j);
+    }
+  }
+  position_at_build_ = p.position;
+  length_at_build_ = L;
+  ++builds_;
+}
+
+bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear) const {
+  if (position_at_build_.size() != p.size()) return true;
+  const Vec3& L = cell.lengths();
+  const Real d_gamma = (total_shear - shear_at_build_) / L.y();
+  const Vec3 d_eps = L.cwiseQuotient(length_at_build_) - Vec3::Ones();
+  Real max2 = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x0 = position_at_build_[i];
+    // Displacement since the build (nearest image handles wrapping), minus
+    // the affine shear and dilation of the build position.
+    Vec3 d = cell.nearest_image(x0, p.position[i]).branch;
+    d.x() -= d_gamma * x0.y();
+    d -= d_eps.cwiseProduct(x0);
+    max2 = std::max(max2, d.squaredNorm());
+  }
+  const Real affine = (std::abs(d_gamma) + d_eps.cwiseAbs().maxCoeff()) * radius();
+  return 2.0 * std::sqrt(max2) + affine > skin_;
+}
+
+}  // namespace granheat

@@ -1,0 +1,583 @@
+// TOML <-> Config. The whole schema is one table (`schema()` below): each
+// entry names a key, how to read and check it, and how to write it back. The
+// parser walks the TOML document, looks every key up in the schema (unknown
+// sections and keys are errors), then checks the cross-key rules.
+#include "granheat/scenario/config.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+#include <utility>
+
+#include <toml++/toml.h>
+
+#include "granheat/core/error.hpp"
+
+namespace granheat {
+namespace {
+
+// ---------------------------------------------------------------- formatting
+
+// Shortest text that reads back to the same double; integral values without
+// an exponent ("2000", not "2e+03").
+std::string format_number(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  if (x == std::trunc(x) && std::fabs(x) < 1e15) {
+    return std::to_string(static_cast<long long>(x));
+  }
+  char buf[64];
+  const auto result = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, result.ptr);
+}
+
+// A TOML float literal: like format_number but always recognisably a float.
+std::string toml_float(double x) {
+  std::string s = format_number(x);
+  if (std::isfinite(x) && s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string toml_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    switch (ch) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\b': out += "\\b"; break;
+      case '\t': out += "\\t"; break;
+      case '\n': out += "\\n"; break;
+      case '\f': out += "\\f"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          static constexpr char hex[] = "0123456789ABCDEF";
+          out += "\\u00";
+          out += hex[c >> 4];
+          out += hex[c & 0xf];
+        } else {
+          out += ch;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a floating-point number";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    case toml::node_type::none: break;
+  }
+  return "nothing";
+}
+
+// ------------------------------------------------------------------- ranges
+
+struct Bound {
+  double value;
+  bool open;  // strict inequality
+};
+
+struct Range {
+  std::optional<Bound> lo, hi;
+
+  bool contains(double x) const {
+    if (lo && (lo->open ? !(x > lo->value) : !(x >= lo->value))) return false;
+    if (hi && (hi->open ? !(x < hi->value) : !(x <= hi->value))) return false;
+    return true;
+  }
+  std::string describe() const {
+    if (lo && hi) {
+      return "in " + std::string(lo->open ? "(" : "[") + format_number(lo->value) + ", " +
+             format_number(hi->value) + (hi->open ? ")" : "]");
+    }
+    if (lo) return (lo->open ? "> " : ">= ") + format_number(lo->value);
+    if (hi) return (hi->open ? "< " : "<= ") + format_number(hi->value);
+    return "anything";
+  }
+};
+
+const Range any{};
+const Range positive{Bound{0, true}, std::nullopt};
+const Range non_negative{Bound{0, false}, std::nullopt};
+Range open_closed(double lo, double hi) { return {Bound{lo, true}, Bound{hi, false}}; }
+Range closed_open(double lo, double hi) { return {Bound{lo, false}, Bound{hi, true}}; }
+Range closed(double lo, double hi) { return {Bound{lo, false}, Bound{hi, false}}; }
+
+// ------------------------------------------------------------------ readers
+
+double read_number(const toml::node& node, const std::string& key) {
+  double x = 0;
+  if (const auto* f = node.as_floating_point()) {
+    x = f->get();
+  } else if (const auto* i = node.as_integer()) {
+    x = static_cast<double>(i->get());
+  } else {
+    throw ConfigError(key, "expected a number, got " + type_name(node));
+  }
+  if (!std::isfinite(x)) throw ConfigError(key, "must be finite, got " + format_number(x));
+  return x;
+}
+
+double read_real(const toml::node& node, const std::string& key, const Range& range) {
+  const double x = read_number(node, key);
+  if (!range.contains(x)) {
+    throw ConfigError(key, "must be " + range.describe() + ", got " + format_number(x));
+  }
+  return x;
+}
+
+std::int64_t read_integer(const toml::node& node, const std::string& key, const Range& range) {
+  const auto* i = node.as_integer();
+  if (!i) throw ConfigError(key, "expected an integer, got " + type_name(node));
+  const std::int64_t n = i->get();
+  if (!range.contains(static_cast<double>(n))) {
+    throw ConfigError(key, "must be " + range.describe() + ", got " + std::to_string(n));
+  }
+  return n;
+}
+
+bool read_bool(const toml::node& node, const std::string& key) {
+  const auto* b = node.as_boolean();
+  if (!b) throw ConfigError(key, "expected a boolean (true or false), got " + type_name(node));
+  return b->get();
+}
+
+std::string read_string(const toml::node& node, const std::string& key) {
+  const auto* s = node.as_string();
+  if (!s) throw ConfigError(key, "expected a string, got " + type_name(node));
+  return s->get();
+}
+
+std::array<double, 3> read_vec3(const toml::node& node, const std::string& key,
+                                const Range& range) {
+  const auto* a = node.as_array();
+  if (!a) throw ConfigError(key, "expected an array of 3 numbers, got " + type_name(node));
+  if (a->size() != 3) {
+    throw ConfigError(key,
+                      "expected an array of 3 numbers, got " + std::to_string(a->size()) + " entries");
+  }
+  std::array<double, 3> v{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::string entry = "entry [" + std::to_string(k) + "]";
+    const toml::node& e = *a->get(k);
+    if (!e.is_number()) throw ConfigError(key, entry + ": expected a number, got " + type_name(e));
+    v[k] = read_number(e, key);
+    if (!range.contains(v[k])) {
+      throw ConfigError(key, entry + " must be " + range.describe() + ", got " + format_number(v[k]));
+    }
+  }
+  return v;
+}
+
+// A check on a string value: returns the reason it is bad, or nothing.
+using StringCheck = std::function<std::optional<std::string>(const std::string&)>;
+
+StringCheck one_of(std::vector<std::string> allowed) {
+  return [allowed = std::move(allowed)](const std::string& s) -> std::optional<std::string> {
+    for (const auto& a : allowed) {
+      if (s == a) return std::nullopt;
+    }
+    std::string list;
+    for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + toml_string(a);
+    return "must be one of " + list + ", got " + toml_string(s);
+  };
+}
+
+std::optional<std::string> non_empty(const std::string& s) {
+  if (s.empty()) return "must not be empty";
+  return std::nullopt;
+}
+
+// ------------------------------------------------------------------- schema
+
+struct Field {
+  std::string_view section;
+  std::string_view name;
+  std::function<void(Config&, const toml::node&, const std::string& key)> read;
+  // The TOML value text, or nothing for an unset optional.
+  std::function<std::optional<std::string>(const Config&)> write;
+
+  std::string key() const { return std::string(section) + "." + std::string(name); }
+};
+
+// `get` is a generic lambda returning a reference to the member, usable on
+// both `Config&` and `const Config&` (see GH_FIELD below).
+template <class Get>
+Field real(std::string_view section, std::string_view name, Get get, Range range) {
+  return {section, name,
+          [get, range](Config& c, const toml::node& n, const std::string& key) {
+            get(c) = read_real(n, key, range);
+          },
+          [get](const Config& c) -> std::optional<std::string> { return toml_float(get(c)); }};
+}
+
+template <class Get>
+Field optional_real(std::string_view section, std::string_view name, Get get, Range range) {
+  return {section, name,
+          [get, range](Config& c, const toml::node& n, const std::string& key) {
+            get(c) = read_real(n, key, range);
+          },
+          [get](const Config& c) -> std::optional<std::string> {
+            if (!get(c)) return std::nullopt;
+            return toml_float(*get(c));
+          }};
+}
+
+template <class Get>
+Field integer(std::string_view section, std::string_view name, Get get, Range range) {
+  return {section, name,
+          [get, range](Config& c, const toml::node& n, const std::string& key) {
+            using T = std::remove_reference_t<decltype(get(c))>;
+            const std::int64_t v = read_integer(n, key, range);
+            if (std::cmp_greater(v, std::numeric_limits<T>::max()) ||
+                std::cmp_less(v, std::numeric_limits<T>::min())) {
+              throw ConfigError(key, "value " + std::to_string(v) + " is out of range");
+            }
+            get(c) = static_cast<T>(v);
+          },
+          [get](const Config& c) -> std::optional<std::string> { return std::to_string(get(c)); }};
+}
+
+template <class Get>
+Field boolean(std::string_view section, std::string_view name, Get get) {
+  return {section, name,
+          [get](Config& c, const toml::node& n, const std::string& key) {
+            get(c) = read_bool(n, key);
+          },
+          [get](const Config& c) -> std::optional<std::string> {
+            return get(c) ? "true" : "false";
+          }};
+}
+
+template <class Get>
+Field string(std::string_view section, std::string_view name, Get get, StringCheck check) {
+  return {section, name,
+          [get, check](Config& c, const toml::node& n, const std::string& key) {
+            std::string s = read_string(n, key);
+            if (auto why = check(s)) throw ConfigError(key, *why);
+            get(c) = std::move(s);
+          },
+          [get](const Config& c) -> std::optional<std::string> { return toml_string(get(c)); }};
+}
+
+template <class Get>
+Field vec3(std::string_view section, std::string_view name, Get get, Range range) {
+  return {section, name,
+          [get, range](Config& c, const toml::node& n, const std::string& key) {
+            get(c) = read_vec3(n, key, range);
+          },
+          [get](const Config& c) -> std::optional<std::string> {
+            const auto& v = get(c);
+            return "[" + toml_float(v[0]) + ", " + toml_float(v[1]) + ", " + toml_float(v[2]) + "]";
+          }};
+}
+
+// Section name, key name and member accessor from one spelling, so that they
+// cannot disagree.
+#define GH_FIELD(sec, name) #sec, #name, [](auto& c) -> auto& { return c.sec.name; }
+
+const std::vector<Field>& schema() {
+  static const std::vector<Field> fields = {
+      real(GH_FIELD(material, youngs_modulus), positive),
+      real(GH_FIELD(material, density), positive),
+      real(GH_FIELD(material, conductivity), positive),
+      real(GH_FIELD(material, heat_capacity), positive),
+      real(GH_FIELD(material, friction), non_negative),
+      real(GH_FIELD(material, restitution), open_closed(0, 1)),
+      boolean(GH_FIELD(material, rolling)),
+      boolean(GH_FIELD(material, twisting)),
+      real(GH_FIELD(material, rolling_limit), non_negative),
+      real(GH_FIELD(material, twisting_limit), non_negative),
+      real(GH_FIELD(material, tangential_damping), non_negative),
+
+      integer(GH_FIELD(grains, count), closed(2, 100000000)),
+      real(GH_FIELD(grains, diameter), positive),
+      real(GH_FIELD(grains, polydispersity), closed_open(0, 1)),
+      integer(GH_FIELD(grains, seed), non_negative),
+
+      optional_real(GH_FIELD(loading, kappa), open_closed(0, 0.1)),
+      optional_real(GH_FIELD(loading, normal_stress), positive),
+      optional_real(GH_FIELD(loading, inertial_number), open_closed(0, 10)),
+      optional_real(GH_FIELD(loading, shear_rate), non_negative),
+      real(GH_FIELD(loading, strain), non_negative),
+
+      vec3(GH_FIELD(cell, aspect), positive),
+      real(GH_FIELD(cell, initial_solid_fraction), open_closed(0, 0.5)),
+      real(GH_FIELD(cell, mass_factor), positive),
+      real(GH_FIELD(cell, damping_ratio), positive),
+
+      real(GH_FIELD(preparation, compression_time), non_negative),
+      real(GH_FIELD(preparation, relax_time), non_negative),
+
+      real(GH_FIELD(numerics, time_step_fraction), open_closed(0, 0.5)),
+      real(GH_FIELD(numerics, skin), open_closed(0, 2)),
+      integer(GH_FIELD(numerics, threads), non_negative),
+
+      boolean(GH_FIELD(thermal, enabled)),
+      string(GH_FIELD(thermal, integrator), one_of({"explicit", "cvode", "steady"})),
+      vec3(GH_FIELD(thermal, gradient), any),
+      boolean(GH_FIELD(thermal, measure_tensor)),
+      real(GH_FIELD(thermal, time_scale), positive),
+      real(GH_FIELD(thermal, relative_tolerance), positive),
+      real(GH_FIELD(thermal, absolute_tolerance), positive),
+
+      string(GH_FIELD(output, file), non_empty),
+      real(GH_FIELD(output, every_strain), positive),
+      real(GH_FIELD(output, snapshot_every_strain), non_negative),
+      real(GH_FIELD(output, progress_every_seconds), non_negative),
+  };
+  return fields;
+}
+
+#undef GH_FIELD
+
+// Sections in schema order.
+std::vector<std::string_view> sections() {
+  std::vector<std::string_view> out;
+  for (const auto& f : schema()) {
+    if (out.empty() || out.back() != f.section) out.push_back(f.section);
+  }
+  return out;
+}
+
+bool is_section(std::string_view name) {
+  for (const auto s : sections()) {
+    if (s == name) return true;
+  }
+  return false;
+}
+
+const Field* find_field(std::string_view section, std::string_view name) {
+  for (const auto& f : schema()) {
+    if (f.section == section && f.name == name) return &f;
+  }
+  return nullptr;
+}
+
+std::string list_sections() {
+  std::string out;
+  for (const auto s : sections()) out += (out.empty() ? "" : ", ") + std::string(s);
+  return out;
+}
+
+std::string list_keys(std::string_view section) {
+  std::string out;
+  for (const auto& f : schema()) {
+    if (f.section == section) out += (out.empty() ? "" : ", ") + std::string(f.name);
+  }
+  return out;
+}
+
+[[noreturn]] void unknown_key(std::string_view section, std::string_view name,
+                              const std::string& context = "") {
+  throw ConfigError(std::string(section) + "." + std::string(name),
+                    "unknown key '" + std::string(name) + "' in [" + std::string(section) + "]" +
+                        context + " (known keys: " + list_keys(section) + ")");
+}
+
+[[noreturn]] void unknown_section(std::string_view section, const std::string& context = "") {
+  throw ConfigError(std::string(section), "unknown section [" + std::string(section) + "]" +
+                                              context + " (sections: " + list_sections() + ")");
+}
+
+// ---------------------------------------------------------------- overrides
+
+std::string trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+// Merges "section.key=value" overrides into the parsed document. The value is
+// TOML ("0.2", "\"a.h5\"", "[1, 0, 0]"); text that is not valid TOML is taken
+// as a bare string, so `output.file=a.h5` works.
+//
+// Overriding one member of a loading pair (kappa / normal_stress,
+// inertial_number / shear_rate) removes the other member if it came from the
+// file: a sweep over kappa must work with a file that gives normal_stress.
+// Overriding both members of a pair is a contradiction like in the file.
+void apply_overrides(toml::table& doc, const std::vector<std::string>& overrides) {
+  static constexpr std::pair<std::string_view, std::string_view> pairs[] = {
+      {"kappa", "normal_stress"},
+      {"normal_stress", "kappa"},
+      {"inertial_number", "shear_rate"},
+      {"shear_rate", "inertial_number"},
+  };
+  std::vector<std::string> overridden;
+  for (const auto& text : overrides) {
+    const auto eq = text.find('=');
+    const std::string lhs = trim(std::string_view(text).substr(0, eq));
+    const std::string context = " (override '" + text + "')";
+    if (eq == std::string::npos) {
+      throw ConfigError(lhs, "malformed override '" + text + "': no '=', expected section.key=value");
+    }
+    const auto dot = lhs.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == lhs.size()) {
+      throw ConfigError(lhs, "malformed override '" + text + "': expected section.key=value");
+    }
+    const std::string section = lhs.substr(0, dot);
+    const std::string name = lhs.substr(dot + 1);
+    if (!is_section(section)) unknown_section(section, context);
+    if (!find_field(section, name)) unknown_key(section, name, context);
+
+    const std::string value = trim(std::string_view(text).substr(eq + 1));
+    toml::table parsed;
+    try {
+      const std::string line = "v = " + value;
+      parsed = toml::parse(std::string_view(line), std::string_view("override"));
+    } catch (const toml::parse_error&) {
+      parsed = toml::table{{"v", value}};  // bare string
+    }
+    if (parsed.size() != 1 || !parsed.contains("v")) {
+      throw ConfigError(lhs, "malformed override '" + text + "': the value is not a single value");
+    }
+
+    toml::node* sect = doc.get(section);
+    if (!sect) {
+      doc.insert_or_assign(section, toml::table{});
+      sect = doc.get(section);
+    }
+    toml::table* table = sect->as_table();
+    if (!table) throw ConfigError(section, "expected a table [" + section + "], got " + type_name(*sect));
+    table->insert_or_assign(name, std::move(*parsed.get("v")));
+    overridden.push_back(lhs);
+
+    if (section == "loading") {
+      for (const auto& [member, partner] : pairs) {
+        if (name != member) continue;
+        const std::string partner_key = "loading." + std::string(partner);
+        if (std::find(overridden.begin(), overridden.end(), partner_key) == overridden.end()) {
+          table->erase(partner);
+        }
+      }
+    }
+  }
+}
+
+// --------------------------------------------------------------- cross-keys
+
+bool is_zero(const std::array<double, 3>& v) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
+
+void check_and_complete(Config& c) {
+  LoadingConfig& l = c.loading;
+  if (l.kappa && l.normal_stress) {
+    throw ConfigError("loading.kappa",
+                      "contradicts loading.normal_stress: give one of the two, the other is derived");
+  }
+  if (l.inertial_number && l.shear_rate) {
+    throw ConfigError("loading.inertial_number",
+                      "contradicts loading.shear_rate: give one of the two, the other is derived");
+  }
+  if (!l.kappa && !l.normal_stress) l.kappa = 1e-3;
+  if (!l.inertial_number && !l.shear_rate) l.inertial_number = 0.1;
+
+  const ThermalConfig& t = c.thermal;
+  if (!t.enabled && !is_zero(t.gradient)) {
+    throw ConfigError("thermal.gradient",
+                      "a non-zero gradient needs the thermal model: set thermal.enabled = true");
+  }
+  if (!t.enabled && t.measure_tensor) {
+    throw ConfigError("thermal.measure_tensor",
+                      "the tensor measurement needs the thermal model: set thermal.enabled = true");
+  }
+  if (t.measure_tensor && !is_zero(t.gradient)) {
+    throw ConfigError("thermal.measure_tensor",
+                      "contradicts a non-zero thermal.gradient: the tensor mode imposes its own "
+                      "three gradients (set thermal.gradient = [0, 0, 0])");
+  }
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------- public
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> keys;
+  for (const auto& f : schema()) keys.push_back(f.key());
+  return keys;
+}
+
+Config parse_config(const std::string& toml_text, const std::vector<std::string>& overrides,
+                    const std::string& source) {
+  toml::table doc;
+  try {
+    doc = toml::parse(std::string_view(toml_text), std::string_view(source));
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw ConfigError("syntax", source + ":" + std::to_string(where.line) + ":" +
+                                    std::to_string(where.column) + ": " +
+                                    std::string(e.description()));
+  }
+  apply_overrides(doc, overrides);
+
+  Config config;
+  for (const auto& [section_key, section_node] : doc) {
+    const std::string_view section = section_key.str();
+    const toml::table* table = section_node.as_table();
+    if (!is_section(section)) {
+      if (table) unknown_section(section);
+      throw ConfigError(std::string(section),
+                        "unknown top-level key '" + std::string(section) +
+                            "': keys belong in a section (sections: " + list_sections() + ")");
+    }
+    if (!table) {
+      throw ConfigError(std::string(section), "expected a table [" + std::string(section) +
+                                                  "], got " + type_name(section_node));
+    }
+    for (const auto& [name_key, node] : *table) {
+      const Field* field = find_field(section, name_key.str());
+      if (!field) unknown_key(section, name_key.str());
+      field->read(config, node, field->key());
+    }
+  }
+  check_and_complete(config);
+  return config;
+}
+
+Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError("file", "cannot read '" + path + "': it is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("file", "cannot read '" + path + "': " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError("file", "cannot read '" + path + "': read error");
+  return parse_config(text.str(), overrides, path);
+}
+
+std::string config_to_toml(const Config& config) {
+  std::string out = "# granheat configuration, fully resolved\n";
+  std::string_view section;
+  for (const auto& f : schema()) {
+    if (f.section != section) {
+      section = f.section;
+      out += "\n[" + std::string(section) + "]\n";
+    }
+    if (const auto value = f.write(config)) out += std::string(f.name) + " = " + *value + "\n";
+  }
+  return out;
+}
+
+}  // namespace granheat
