@@ -68,3 +68,32 @@ if(GRANHEAT_TESTS)
   add_dependencies(granheat_tests granheat)
   gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# ---------------------------------------------------------------------------
+# Fuzzers (owned by build/CI; see fuzz/README.md)
+# libFuzzer targets; needs clang (-DCMAKE_CXX_COMPILER=clang++
+# -DCMAKE_C_COMPILER=clang). The whole of granheat_core is instrumented for
+# coverage + ASan + UBSan so the fuzzers see into the parser and the reader.
+# ---------------------------------------------------------------------------
+option(GRANHEAT_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+if(GRANHEAT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GRANHEAT_FUZZ=ON needs clang: configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  set(GRANHEAT_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  target_compile_options(granheat_core PUBLIC -fsanitize=fuzzer-no-link ${GRANHEAT_FUZZ_FLAGS})
+  target_link_options(granheat_core PUBLIC -fsanitize=address,undefined)
+  file(GLOB GRANHEAT_FUZZ_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
+  foreach(fuzz_src ${GRANHEAT_FUZZ_SOURCES})
+    get_filename_component(fuzz_name ${fuzz_src} NAME_WE)
+    add_executable(${fuzz_name} ${fuzz_src})
+    target_link_libraries(${fuzz_name} PRIVATE granheat_core)
+    target_compile_options(${fuzz_name} PRIVATE ${GRANHEAT_WARNINGS} -fsanitize=fuzzer)
+    target_link_options(${fuzz_name} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  # Seed generator for fuzz/corpus/hdf5 (not a fuzzer; plain executable).
+  add_executable(make_hdf5_seeds ${PROJECT_SOURCE_DIR}/fuzz/make_hdf5_seeds.cpp)
+  target_link_libraries(make_hdf5_seeds PRIVATE granheat_core)
+endif()
+# --------------------------- end of fuzzers block --------------------------

@@ -339,6 +339,11 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(thermal, time_scale), positive),
       real(GH_FIELD(thermal, relative_tolerance), positive),
       real(GH_FIELD(thermal, absolute_tolerance), positive),
+      integer(GH_FIELD(thermal, substeps), closed(0, 1000000)),
+      integer(GH_FIELD(thermal, solve_every), closed(1, 1000000000)),
+      real(GH_FIELD(thermal, initial_temperature), any),
+      real(GH_FIELD(thermal, ambient_temperature), any),
+      real(GH_FIELD(thermal, ambient_coefficient), non_negative),
 
       string(GH_FIELD(output, file), non_empty),
       real(GH_FIELD(output, every_strain), positive),

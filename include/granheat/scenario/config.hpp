@@ -71,6 +71,11 @@ struct ThermalConfig {
   double time_scale = 1.0;                      // factor on the heat capacity
   double relative_tolerance = 1e-6;             // cvode
   double absolute_tolerance = 1e-10;            // cvode
+  std::int64_t substeps = 0;       // explicit: thermal sub-steps per mechanics step (0: automatic)
+  std::int64_t solve_every = 1;    // cvode / steady: mechanics steps per thermal solve
+  double initial_temperature = 0.0;
+  double ambient_temperature = 0.0;
+  double ambient_coefficient = 0.0;  // heat-transfer coefficient to ambient, per unit grain surface
 };
 
 struct OutputConfig {

@@ -1,0 +1,87 @@
+#pragma once
+// Thermal integrators over a frozen contact network (PHYSICS.md 4):
+//   explicit  forward Euler, sub-cycled below the Gershgorin bound
+//             min_i C_i / sum_c H_c (automatic, or a fixed count that is
+//             refused if unstable);
+//   cvode     SUNDIALS CVODE, BDF + Newton with the KLU sparse direct solver
+//             on the exact Jacobian -C^-1 (L + h) (the conductance Laplacian);
+//   steady    the steady field of the network itself: implicit Euler with an
+//             effectively infinite step, (C/tau + L) theta = C theta_old/tau + b,
+//             refined to convergence with one sparse LDLT factorisation. It
+//             conserves each connected cluster's heat exactly (the constant
+//             modes stay where they were) and ignores advection.
+// Advection by the peculiar velocities enters as the constant rate -G . v'_i
+// over the call.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "granheat/scenario/config.hpp"
+#include "granheat/thermal/thermal_state.hpp"
+
+namespace granheat {
+
+struct ThermalStats {
+  long calls = 0;
+  long steps = 0;            // explicit sub-steps, CVODE internal steps, or steady refinements
+  long rhs_evaluations = 0;
+  long jacobian_evaluations = 0;
+  long max_substeps = 0;     // explicit: largest sub-cycling factor used
+  Real min_stable_step = 0;  // explicit: smallest Gershgorin bound met
+};
+
+class ThermalIntegrator {
+ public:
+  virtual ~ThermalIntegrator() = default;
+  // Advance theta by dt. advection[i] = v'_i (peculiar velocity); may be
+  // empty (no advection).
+  virtual void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+                       const std::vector<Vec3>& advection, Real dt) = 0;
+  [[nodiscard]] virtual std::string name() const = 0;
+  [[nodiscard]] const ThermalStats& stats() const { return stats_; }
+
+ protected:
+  ThermalStats stats_;
+};
+
+std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& config);
+
+// The building blocks, also usable directly (tests).
+class ExplicitThermalIntegrator final : public ThermalIntegrator {
+ public:
+  explicit ExplicitThermalIntegrator(long fixed_substeps = 0) : fixed_substeps_(fixed_substeps) {}
+  void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+               const std::vector<Vec3>& advection, Real dt) override;
+  [[nodiscard]] std::string name() const override { return "explicit"; }
+
+ private:
+  long fixed_substeps_;
+  std::vector<Real> rate_;
+};
+
+class SteadyThermalSolver final : public ThermalIntegrator {
+ public:
+  void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+               const std::vector<Vec3>& advection, Real dt) override;
+  [[nodiscard]] std::string name() const override { return "steady"; }
+};
+
+class CvodeThermalIntegrator final : public ThermalIntegrator {
+ public:
+  CvodeThermalIntegrator(Real relative_tolerance, Real absolute_tolerance);
+  ~CvodeThermalIntegrator() override;
+  CvodeThermalIntegrator(const CvodeThermalIntegrator&) = delete;
+  CvodeThermalIntegrator& operator=(const CvodeThermalIntegrator&) = delete;
+  void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+               const std::vector<Vec3>& advection, Real dt) override;
+  [[nodiscard]] std::string name() const override { return "cvode"; }
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// Adds -G_f . v'_i to rate (field-major), skipping fixed grains.
+void add_advection(const ThermalState& s, const std::vector<Vec3>& advection, std::vector<Real>& rate);
+
+}  // namespace granheat
