@@ -40,6 +40,12 @@ std::string describe(const Config& config) {
               d.time_step, config.numerics.time_step_fraction);
   s << format("restitution %g -> normal damping ratio %g (calibrated for Hertz)\n", config.material.restitution,
               d.damping_ratio);
+  if (config.thermal.enabled) {
+    const ThermalConfig& t = config.thermal;
+    s << format("thermal: %s integrator, time scale %g (factor on c_p), %s\n", t.integrator.c_str(), t.time_scale,
+                t.measure_tensor ? "three gradient fields (k_direct tensor)"
+                                 : format("gradient [%g, %g, %g]", t.gradient[0], t.gradient[1], t.gradient[2]).c_str());
+  }
   if (d.shear_rate > 0)
     s << format("shear steps %ld\n", std::lround(config.loading.strain / (d.shear_rate * d.time_step)));
   return s.str();
@@ -91,7 +97,7 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
         ++summary.rows;
       }
       if (snap) {
-        out.write_snapshot(m, sim.particles(), recorder);
+        out.write_snapshot(m, sim.particles(), recorder, sim.thermal_enabled() ? &sim.thermal() : nullptr);
         ++summary.snapshots;
       }
     }
@@ -101,9 +107,14 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
         s == total_steps) {
       if (decile) ++next_report_decile;
       const double rate = static_cast<double>(s) / std::max(1e-9, now - shear_start);
-      log << format("%sstrain %6.3f  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g  %8.0f steps/s%s",
+      std::string heat;
+      if (m.thermal.tensor)
+        heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
+      else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
+        heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
+      log << format("%sstrain %6.3f  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
                     tty ? "\r" : "", m.strain, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
-                    m.k_sum(1, 1), rate, tty ? "   " : "\n")
+                    m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
           << std::flush;
       last_progress = now;
     }
@@ -124,6 +135,16 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
                 shear_wall);
   log << format("performance: %.3f us per grain-step, %.3g grain-steps/s\n", summary.microseconds_per_grain_step,
                 shear_wall > 0 ? grain_steps / shear_wall : 0.0);
+  if (ThermalIntegrator* thermal = sim.thermal_integrator()) {
+    const ThermalStats& st = thermal->stats();
+    log << format("thermal (%s): %ld calls, %ld steps, %ld rhs evaluations, %ld jacobians", thermal->name().c_str(),
+                  st.calls, st.steps, st.rhs_evaluations, st.jacobian_evaluations);
+    if (st.max_substeps > 0)
+      log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps,
+                    st.min_stable_step);
+    log << "\n";
+    out.set_attribute("thermal_steps", static_cast<double>(st.steps));
+  }
   const double total = sim.timers().total();
   for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
     const double sec = sim.timers().seconds(static_cast<Phase>(p));

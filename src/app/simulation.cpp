@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/sample.hpp"
@@ -32,7 +33,58 @@ void Simulation::init() {
   // Compression at an inertial number of 0.01 far from the target.
   compression_rate_ = 0.01 * std::sqrt(d * derived_.normal_stress / derived_.grain_mass);
   rebuild_neighbors();
-  compute_contact_forces(particles_, cell_, table_, model_, 0.0);
+  init_thermal();
+  if (thermal_integrator_) {
+    NetworkRecorder record_network{&network_};
+    compute_contact_forces(particles_, cell_, table_, model_, 0.0, record_network);
+  } else {
+    compute_contact_forces(particles_, cell_, table_, model_, 0.0);
+  }
+}
+
+std::vector<Vec3> Simulation::imposed_gradients(const ThermalConfig& t) {
+  const Vec3 g(t.gradient[0], t.gradient[1], t.gradient[2]);
+  if (!t.measure_tensor) return {g};
+  const Real magnitude = g.isZero() ? 1.0 : g.norm();
+  return {magnitude * Vec3::UnitX(), magnitude * Vec3::UnitY(), magnitude * Vec3::UnitZ()};
+}
+
+void Simulation::init_thermal() {
+  const ThermalConfig& t = config_.thermal;
+  if (!t.enabled) return;
+  const std::size_t n = particles_.size();
+  thermal_ = ThermalState(n, imposed_gradients(t));
+  for (std::size_t i = 0; i < n; ++i) {
+    // C_i = m_i c_p, times the thermal time-scale factor (PHYSICS.md 4).
+    thermal_.capacity[i] = particles_.mass[i] * config_.material.heat_capacity * t.time_scale;
+    thermal_.ambient_conductance[i] = t.ambient_coefficient * std::numbers::pi * particles_.diameter[i] *
+                                      particles_.diameter[i];  // h times the grain surface
+  }
+  // T_i = G . x_i + theta_i starts uniform at the initial temperature.
+  for (std::size_t f = 0; f < thermal_.fields(); ++f)
+    for (std::size_t i = 0; i < n; ++i)
+      thermal_.field(f)[i] = t.initial_temperature - thermal_.gradient[f].dot(particles_.position[i]);
+  thermal_.ambient_temperature = t.ambient_temperature;
+  thermal_integrator_ = make_thermal_integrator(t);
+  peculiar_velocity_.resize(n);
+}
+
+void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator) {
+  if (!thermal_integrator_) throw ConfigError("thermal.enabled", "the thermal model is off");
+  thermal_integrator_ = std::move(integrator);
+}
+
+void Simulation::advance_thermal(Real dt) {
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    peculiar_velocity_[i] = particles_.velocity[i];
+    peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
+  }
+  thermal_integrator_->advance(thermal_, network_, particles_.position, peculiar_velocity_, dt);
+}
+
+ThermalMeasurement Simulation::measure_thermal() const {
+  if (!thermal_integrator_) return {};
+  return measure_heat_flux(thermal_, network_, particles_, cell_);
 }
 
 void Simulation::rebuild_neighbors() {
@@ -110,6 +162,7 @@ Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
   }
   auto t = timers_.time(Phase::Measure);
   Measurement m = measure_state(particles_, cell_, sums, time_, strain_);
+  m.thermal = measure_thermal();
   if (!std::isfinite(m.kinetic_energy) || !std::isfinite(m.sigma.sum()))
     throw NumericalError("non-finite state at step " + std::to_string(steps_) +
                          ": the time step (numerics.time_step_fraction) is likely too large");

@@ -35,6 +35,12 @@ OutputWriter::OutputWriter(const std::string& path, const Config& config, const 
   file_.set_attribute("/", "contact_time", d.contact_time);
   file_.set_attribute("/", "damping_ratio", d.damping_ratio);
   file_.set_attribute("/", "grain_mass", d.grain_mass);
+  file_.set_attribute("/", "thermal_enabled", static_cast<std::int64_t>(config.thermal.enabled ? 1 : 0));
+  if (config.thermal.enabled) {
+    file_.set_attribute("/", "thermal_integrator", config.thermal.integrator);
+    file_.set_attribute("/", "thermal_time_scale", config.thermal.time_scale);
+    file_.set_attribute("/", "thermal_fields", static_cast<std::int64_t>(config.thermal.measure_tensor ? 3 : 1));
+  }
   file_.create_group("/timeseries");
   file_.create_group("/snapshots");
   file_.flush();
@@ -80,10 +86,33 @@ void OutputWriter::append(const Measurement& m) {
   append_scalar("sigma_n1", m.principal_sigma_n.major);
   append_scalar("sigma_n2", m.principal_sigma_n.minor);
   append_scalar("beta_sigma_n", m.principal_sigma_n.beta_degrees);
+  append_thermal(m.thermal);
   file_.flush();
 }
 
-void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& c) {
+void OutputWriter::append_thermal(const ThermalMeasurement& t) {
+  if (t.fields == 0) return;
+  const auto f = static_cast<std::uint64_t>(t.fields);
+  std::vector<double> cond, adv;
+  for (std::size_t k = 0; k < t.fields; ++k) {
+    cond.insert(cond.end(), {t.q_cond[k].x(), t.q_cond[k].y(), t.q_cond[k].z()});
+    adv.insert(adv.end(), {t.q_adv[k].x(), t.q_adv[k].y(), t.q_adv[k].z()});
+  }
+  file_.append_row("/timeseries/q_cond", cond, {f, 3});
+  file_.append_row("/timeseries/q_adv", adv, {f, 3});
+  file_.append_row("/timeseries/k_along_gradient", t.k_along_gradient, {f});
+  file_.append_row("/timeseries/k_cond_along_gradient", t.k_cond_along_gradient, {f});
+  file_.append_row("/timeseries/mean_temperature", t.mean_temperature, {f});
+  if (!t.tensor) return;
+  append_tensor("k_direct", t.k_direct);
+  append_tensor("k_direct_cond", t.k_direct_cond);
+  append_scalar("k_direct1", t.principal_k_direct.major);
+  append_scalar("k_direct2", t.principal_k_direct.minor);
+  append_scalar("beta_k_direct", t.principal_k_direct.beta_degrees);
+}
+
+void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& c,
+                                  const ThermalState* thermal) {
   char name[32];
   std::snprintf(name, sizeof name, "/snapshots/%06ld", snapshots_);
   const std::string g(name);
@@ -97,6 +126,18 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
   file_.write_dataset(g + "/sigma", row_major(m.sigma), {3, 3});
   file_.write_dataset(g + "/sigma_kin", row_major(m.sigma_kin), {3, 3});
   file_.write_dataset(g + "/k_sum", row_major(m.k_sum), {3, 3});
+  if (thermal != nullptr && thermal->fields() > 0) {
+    // T_i = G_f . x_i + theta_i, one column per imposed gradient.
+    const std::size_t fields = thermal->fields();
+    std::vector<double> temperature(p.size() * fields);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t f = 0; f < fields; ++f) temperature[i * fields + f] = thermal->temperature(f, i, p.position[i]);
+    file_.write_dataset(g + "/temperature", temperature, {n, static_cast<std::uint64_t>(fields)});
+    if (m.thermal.tensor) {
+      file_.write_dataset(g + "/k_direct", row_major(m.thermal.k_direct), {3, 3});
+      file_.write_dataset(g + "/k_direct_cond", row_major(m.thermal.k_direct_cond), {3, 3});
+    }
+  }
   const auto mc = static_cast<std::uint64_t>(c.first.size());
   std::vector<std::int64_t> pairs;
   pairs.reserve(2 * mc);

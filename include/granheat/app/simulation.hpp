@@ -5,8 +5,14 @@
 // A step (velocity Verlet):
 //   half kick -> cell motion (compression, Ly control, shear offset) ->
 //   drift + wrap -> neighbour list check/rebuild -> contact pass -> half kick
-// The cell moves with the stress of the previous contact pass.
+//   -> thermal advance (every thermal.solve_every steps, over that many dt)
+// The cell moves with the stress of the previous contact pass. With the
+// thermal model on, the same contact pass records the conductance network
+// (thermal_state.hpp), and the temperatures are advanced over it with the
+// configured integrator (thermal_integrator.hpp) from the first step on,
+// preparation included.
 #include <functional>
+#include <memory>
 
 #include "granheat/app/simulation_phase.hpp"
 #include "granheat/cell/lees_edwards_cell.hpp"
@@ -16,10 +22,12 @@
 #include "granheat/core/timers.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/integrate/velocity_verlet.hpp"
+#include "granheat/measure/heat_flux.hpp"
 #include "granheat/measure/measurement.hpp"
 #include "granheat/neighbor/neighbor_list.hpp"
 #include "granheat/scenario/config.hpp"
 #include "granheat/state/particles.hpp"
+#include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
 
@@ -64,9 +72,25 @@ class Simulation {
   // Forces the neighbour list and contact table to be rebuilt now.
   void rebuild_neighbors();
 
+  // Thermal model (null / empty when thermal.enabled = false).
+  [[nodiscard]] bool thermal_enabled() const { return thermal_integrator_ != nullptr; }
+  [[nodiscard]] ThermalState& thermal() { return thermal_; }
+  [[nodiscard]] const ThermalState& thermal() const { return thermal_; }
+  // The conducting contacts of the last contact pass.
+  [[nodiscard]] const ThermalNetwork& thermal_network() const { return network_; }
+  [[nodiscard]] ThermalIntegrator* thermal_integrator() { return thermal_integrator_.get(); }
+  void set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator);
+  // Heat fluxes and direct conductivity over the last contact pass.
+  [[nodiscard]] ThermalMeasurement measure_thermal() const;
+  // The gradients the config imposes: thermal.gradient, or with
+  // thermal.measure_tensor g e_x, g e_y, g e_z (g = |thermal.gradient|, or 1).
+  static std::vector<Vec3> imposed_gradients(const ThermalConfig& config);
+
  private:
   void init();
+  void init_thermal();
   void move_cell(Real dt);
+  void advance_thermal(Real dt);
 
   Config config_;
   DerivedParameters derived_;
@@ -84,6 +108,10 @@ class Simulation {
   Real compression_rate_ = 0.0;          // max isotropic strain rate of the compression
   Real last_sigma_yy_ = 0.0, last_pressure_ = 0.0;
   long steps_ = 0;
+  ThermalState thermal_;
+  ThermalNetwork network_;
+  std::unique_ptr<ThermalIntegrator> thermal_integrator_;
+  std::vector<Vec3> peculiar_velocity_;  // advection of theta, reused
 };
 
 template <class Observer>
@@ -101,11 +129,22 @@ ContactPassTotals Simulation::step(Observer&& observe) {
   ContactPassTotals totals;
   {
     auto t = timers_.time(Phase::Contacts);
-    totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, observe);
+    if (thermal_integrator_) {
+      network_.clear();
+      NetworkRecorder record_network{&network_};
+      auto both = observe_all(observe, record_network);
+      totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, both);
+    } else {
+      totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, observe);
+    }
   }
   {
     auto t = timers_.time(Phase::Integrate);
     half_kick(particles_, dt_);
+  }
+  if (thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0) {
+    auto t = timers_.time(Phase::Thermal);
+    advance_thermal(dt_ * static_cast<Real>(config_.thermal.solve_every));
   }
   last_sigma_yy_ = totals.virial_yy / cell_.volume();
   last_pressure_ = totals.virial_trace / (3.0 * cell_.volume());

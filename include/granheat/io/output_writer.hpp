@@ -16,6 +16,7 @@
 #include "granheat/measure/measurement.hpp"
 #include "granheat/scenario/config.hpp"
 #include "granheat/state/particles.hpp"
+#include "granheat/thermal/thermal_state.hpp"
 
 namespace granheat {
 
@@ -24,7 +25,9 @@ class OutputWriter {
   OutputWriter(const std::string& path, const Config& config, const DerivedParameters& derived);
 
   void append(const Measurement& m);
-  void write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& contacts);
+  // thermal: adds the per-grain temperatures (and k_direct in tensor mode).
+  void write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& contacts,
+                      const ThermalState* thermal = nullptr);
   void set_attribute(const std::string& name, double value) { file_.set_attribute("/", name, value); }
   void set_attribute(const std::string& name, const std::string& value) { file_.set_attribute("/", name, value); }
   void flush() { file_.flush(); }
@@ -35,6 +38,7 @@ class OutputWriter {
   void append_scalar(const std::string& name, double v);
   void append_vector(const std::string& name, const Vec3& v);
   void append_tensor(const std::string& name, const Mat3& t);
+  void append_thermal(const ThermalMeasurement& t);
   io::Hdf5File file_;
   long snapshots_ = 0;
 };

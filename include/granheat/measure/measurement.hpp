@@ -12,6 +12,7 @@
 // contacts among non-rattlers is a rattler too).
 #include "granheat/cell/lees_edwards_cell.hpp"
 #include "granheat/measure/contact_sums.hpp"
+#include "granheat/measure/heat_flux.hpp"
 #include "granheat/measure/principal.hpp"
 #include "granheat/state/particles.hpp"
 
@@ -29,6 +30,7 @@ struct Measurement {
   Mat3 sigma = Mat3::Zero(), sigma_n = Mat3::Zero(), sigma_t = Mat3::Zero(), sigma_kin = Mat3::Zero();
   Mat3 k_sum = Mat3::Zero();
   ShearPlanePrincipal principal_sigma, principal_sigma_n, principal_k;
+  ThermalMeasurement thermal;  // fields == 0 when the thermal model is off
 };
 
 constexpr Index kRattlerContacts = 2;

@@ -1,0 +1,60 @@
+#include "granheat/measure/heat_flux.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+
+namespace granheat {
+
+ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork& net, const Particles& p,
+                                     const LeesEdwardsCell& cell) {
+  ThermalMeasurement m;
+  m.fields = s.fields();
+  const Real volume = cell.volume();
+  const std::size_t n = s.grains;
+  for (std::size_t f = 0; f < m.fields; ++f) {
+    const Real* th = s.field(f);
+    const Vec3& g = s.gradient[f];
+    Vec3 q_cond = Vec3::Zero(), q_adv = Vec3::Zero();
+    for (std::size_t c = 0; c < net.size(); ++c) {
+      const Index i = net.first[c], j = net.second[c];
+      const Real phi = -net.conductance[c] * (g.dot(net.branch[c]) + th[j] - th[i]);  // i -> j
+      q_cond += phi * net.branch[c];
+    }
+    Real mean_t = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 v = p.velocity[i];
+      v.x() -= cell.streaming_velocity(p.position[i].y());
+      q_adv += s.capacity[i] * th[i] * v;
+      mean_t += s.temperature(f, i, p.position[i]);
+    }
+    q_cond /= volume;
+    q_adv /= volume;
+    m.q_cond.push_back(q_cond);
+    m.q_adv.push_back(q_adv);
+    const Real g2 = g.squaredNorm();
+    const Real nan = std::numeric_limits<Real>::quiet_NaN();
+    m.k_along_gradient.push_back(g2 > 0 ? -(q_cond + q_adv).dot(g) / g2 : nan);
+    m.k_cond_along_gradient.push_back(g2 > 0 ? -q_cond.dot(g) / g2 : nan);
+    m.mean_temperature.push_back(n > 0 ? mean_t / static_cast<Real>(n) : nan);
+  }
+  if (m.fields == 3) {
+    Mat3 gradients, total, conductive;
+    for (int f = 0; f < 3; ++f) {
+      gradients.col(f) = s.gradient[f];
+      conductive.col(f) = m.q_cond[f];
+      total.col(f) = m.q_cond[f] + m.q_adv[f];
+    }
+    const Eigen::FullPivLU<Mat3> lu(gradients);
+    if (lu.isInvertible()) {
+      m.tensor = true;
+      const Mat3 inverse = lu.inverse();
+      m.k_direct = -total * inverse;
+      m.k_direct_cond = -conductive * inverse;
+      m.principal_k_direct = shear_plane_principal(0.5 * (m.k_direct + m.k_direct.transpose()));
+    }
+  }
+  return m;
+}
+
+}  // namespace granheat
