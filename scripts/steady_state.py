@@ -26,3 +26,16 @@ with h5py.File(a.file, "r") as f:
     stat("k_yy", ts["k_sum"][:, 1, 1])
     stat("k_zz", ts["k_sum"][:, 2, 2])
     stat("mu_eff", -ts["sigma"][:, 0, 1] / ts["sigma"][:, 1, 1])
+    if "k_direct" in ts:
+        for k in ["k_direct1", "k_direct2", "beta_k_direct"]:
+            stat(k, ts[k][:])
+        stat("k_direct_yy", ts["k_direct"][:, 1, 1])
+        stat("k_direct_zz", ts["k_direct"][:, 2, 2])
+        stat("k_direct1/k1", ts["k_direct1"][:] / ts["k1"][:])
+        stat("k_direct2/k2", ts["k_direct2"][:] / ts["k2"][:])
+        kd = ts["k_direct"][:]
+        stat("asym |kxy-kyx|/k1", np.abs(kd[:, 0, 1] - kd[:, 1, 0]) / ts["k_direct1"][:])
+        qc, qa = ts["q_cond"][:], ts["q_adv"][:]
+        # advective share of the flux along each imposed gradient (field f, component f)
+        for f, axis in enumerate("xyz"):
+            stat(f"q_adv/q_{axis}{axis}", qa[:, f, f] / (qc[:, f, f] + qa[:, f, f]))
