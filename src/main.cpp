@@ -1,4 +1,6 @@
-// granheat command line: run, check.
+// granheat command line: run (fresh or --restart), check.
+// Exit codes: 0 done, 2 bad input or numerical failure, 3 unexpected error,
+// 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -11,12 +13,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(GRANHEAT_VERSION));
 
-  std::string config_path, output;
+  std::string config_path, output, restart;
   std::vector<std::string> overrides;
   auto* run = app.add_subcommand("run", "run a simulation from a TOML config");
-  run->add_option("config", config_path, "config file (TOML)")->required();
+  auto* run_config = run->add_option("config", config_path, "config file (TOML)");
   run->add_option("-o,--output", output, "output HDF5 file (overrides output.file)");
-  run->add_option("--set", overrides, "override a config key: section.key=value (TOML value)");
+  auto* run_set = run->add_option("--set", overrides, "override a config key: section.key=value (TOML value)");
+  run->add_option("--restart", restart,
+                  "continue the run stored in this checkpoint (OUT.h5.ckpt.h5) into its output, or into -o")
+      ->excludes(run_config)
+      ->excludes(run_set);
 
   auto* check = app.add_subcommand("check", "validate a config without running; print derived parameters");
   check->add_option("config", config_path, "config file (TOML)")->required();
@@ -24,6 +30,12 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*run && restart.empty() && config_path.empty()) throw granheat::ConfigError("config", "run needs a CONFIG file or --restart CHECKPOINT");
+    if (*run) granheat::install_stop_handlers();
+    if (*run && !restart.empty()) {
+      const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr);
+      return s.interrupted ? 128 + s.stop_signal : 0;
+    }
     granheat::Config config = granheat::load_config(config_path, overrides);
     if (!output.empty()) config.output.file = output;
     if (*check) {
@@ -32,8 +44,8 @@ int main(int argc, char** argv) {
       std::cout << "config OK\n";
       return 0;
     }
-    granheat::run_simulation(config, std::cerr);
-    return 0;
+    const granheat::RunSummary s = granheat::run_simulation(config, std::cerr);
+    return s.interrupted ? 128 + s.stop_signal : 0;
   } catch (const granheat::Error& e) {
     std::cerr << "granheat: " << e.what() << "\n";
     return 2;

@@ -212,7 +212,7 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
     const bool unset_optional = name == "normal_stress" || name == "shear_rate";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 45u);
+  EXPECT_EQ(config_keys().size(), 46u);
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {

@@ -4,14 +4,17 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <filesystem>
+#include <functional>
 #include <ostream>
 #include <sstream>
 
+#include "granheat/app/checkpoint.hpp"
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/io/output_writer.hpp"
-
 namespace granheat {
 
 namespace {
@@ -51,88 +54,108 @@ std::string describe(const Config& config) {
   return s.str();
 }
 
-RunSummary run_simulation(const Config& config, std::ostream& log) {
-  const auto wall_start = std::chrono::steady_clock::now();
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
+namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+
+// Shear-phase driver shared by fresh and resumed runs.
+RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const std::string& output_path,
+                 std::ostream& log, const std::function<double()>& wall) {
+  const Config& config = sim.config();
+  const DerivedParameters& derived = sim.derived();
   const bool tty = isatty(STDERR_FILENO) != 0;
-
-  const DerivedParameters derived = derive_parameters(config);
-  if (config.loading.strain > 0 && derived.shear_rate <= 0)
-    throw ConfigError("loading.shear_rate", "a zero shear rate never reaches loading.strain > 0");
-  log << describe(config) << std::flush;
-
-  // Open the output first: an unwritable path fails before any work.
-  OutputWriter out(config.output.file, config, derived);
-  Simulation sim(config);
-  sim.prepare([&](const char* phase, Real ratio) {
-    log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
-  });
-  out.set_attribute("preparation_time", sim.time());
-  sim.start_shear();
-
   const double strain_per_step = derived.shear_rate * sim.time_step();
   const long total_steps = config.loading.strain > 0 ? steps_for(config.loading.strain, strain_per_step) : 0;
   const long row_every = steps_for(config.output.every_strain, strain_per_step);
   const long snap_every =
       config.output.snapshot_every_strain > 0 ? steps_for(config.output.snapshot_every_strain, strain_per_step) : 0;
+  const long checkpoint_every = config.output.checkpoint_every_strain > 0
+                                    ? steps_for(config.output.checkpoint_every_strain, strain_per_step)
+                                    : 0;
+  const std::string checkpoint = checkpoint_path_for(output_path);
   const double target = derived.normal_stress;
 
   RunSummary summary;
+  const long first_step = progress.shear_step + 1;
   const double shear_start = wall();
   double last_progress = shear_start;
-  long next_report_decile = 1;
-  for (long s = 1; s <= total_steps; ++s) {
+  long next_report_decile = 1 + 10 * progress.shear_step / std::max(1L, total_steps);
+  for (long s = first_step; s <= total_steps; ++s) {
     const bool row = s % row_every == 0 || s == total_steps;
     const bool snap = snap_every > 0 && (s % snap_every == 0 || s == total_steps);
     if (!row && !snap) {
       sim.step();
-      continue;
-    }
-    ContactRecorder recorder;
-    const Measurement m = sim.step_and_measure(snap ? &recorder : nullptr);
-    {
+    } else {
+      ContactRecorder recorder;
+      const Measurement m = sim.step_and_measure(snap ? &recorder : nullptr);
       auto t = sim.timers().time(Phase::Output);
       if (row) {
         out.append(m);
-        ++summary.rows;
+        ++progress.rows;
       }
       if (snap) {
         out.write_snapshot(m, sim.particles(), recorder, sim.thermal_enabled() ? &sim.thermal() : nullptr);
-        ++summary.snapshots;
+        ++progress.snapshots;
+      }
+      const double now = wall();
+      const bool decile = s * 10 >= next_report_decile * total_steps;
+      if ((tty && now - last_progress >= config.output.progress_every_seconds) || (!tty && decile) ||
+          s == total_steps) {
+        while (s * 10 >= next_report_decile * total_steps) ++next_report_decile;
+        const double rate = static_cast<double>(s - first_step + 1) / std::max(1e-9, now - shear_start);
+        std::string heat;
+        if (m.thermal.tensor)
+          heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
+        else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
+          heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
+        log << format("%sstrain %6.3f  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
+                      tty ? "\r" : "", m.strain, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
+                      m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
+            << std::flush;
+        last_progress = now;
       }
     }
-    const double now = wall();
-    const bool decile = s * 10 >= next_report_decile * total_steps;
-    if ((tty && now - last_progress >= config.output.progress_every_seconds) || (!tty && decile) ||
-        s == total_steps) {
-      if (decile) ++next_report_decile;
-      const double rate = static_cast<double>(s) / std::max(1e-9, now - shear_start);
-      std::string heat;
-      if (m.thermal.tensor)
-        heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
-      else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
-        heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
-      log << format("%sstrain %6.3f  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
-                    tty ? "\r" : "", m.strain, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
-                    m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
-          << std::flush;
-      last_progress = now;
+    progress.shear_step = s;
+    const bool stop = g_stop_signal != 0 && s < total_steps;
+    if ((checkpoint_every > 0 && s % checkpoint_every == 0 && s < total_steps) || stop) {
+      out.flush();
+      write_checkpoint(checkpoint, sim, output_path, progress);
+      summary.checkpoint = checkpoint;
+    }
+    if (stop) {
+      summary.interrupted = true;
+      summary.stop_signal = g_stop_signal;
+      break;
     }
   }
   if (tty) log << "\n";
 
   const double shear_wall = wall() - shear_start;
-  summary.shear_steps = total_steps;
+  summary.shear_steps = progress.shear_step - first_step + 1;
+  summary.rows = progress.rows;
+  summary.snapshots = progress.snapshots;
   summary.wall_seconds = wall();
-  const double grain_steps = static_cast<double>(total_steps) * static_cast<double>(sim.particles().size());
+  const double grain_steps = static_cast<double>(summary.shear_steps) * static_cast<double>(sim.particles().size());
   summary.microseconds_per_grain_step = grain_steps > 0 ? 1e6 * shear_wall / grain_steps : 0.0;
   out.set_attribute("wall_seconds", summary.wall_seconds);
   out.set_attribute("microseconds_per_grain_step", summary.microseconds_per_grain_step);
+  if (summary.interrupted) {
+    out.set_attribute("status", std::string("interrupted"));
+    log << format("stopped by signal %d at shear step %ld of %ld; checkpoint %s\n", summary.stop_signal,
+                  progress.shear_step, total_steps, checkpoint.c_str());
+  } else {
+    out.set_attribute("status", std::string("complete"));
+    std::error_code ec;
+    std::filesystem::remove(checkpoint, ec);  // the run is complete: its checkpoint is not needed
+    summary.checkpoint.clear();
+  }
   out.flush();
 
   log << format("done: %ld shear steps, %ld rows, %ld snapshots, %ld list builds, wall %.1f s (shear %.1f s)\n",
-                total_steps, summary.rows, summary.snapshots, sim.neighbors().builds(), summary.wall_seconds,
-                shear_wall);
+                summary.shear_steps, summary.rows, summary.snapshots, sim.neighbors().builds(),
+                summary.wall_seconds, shear_wall);
   log << format("performance: %.3f us per grain-step, %.3g grain-steps/s\n", summary.microseconds_per_grain_step,
                 shear_wall > 0 ? grain_steps / shear_wall : 0.0);
   if (ThermalIntegrator* thermal = sim.thermal_integrator()) {
@@ -143,7 +166,6 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
       log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps,
                     st.min_stable_step);
     log << "\n";
-    out.set_attribute("thermal_steps", static_cast<double>(st.steps));
   }
   const double total = sim.timers().total();
   for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
@@ -152,6 +174,74 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
       log << format("  %-15s %8.2f s  %5.1f%%\n", std::string(kPhaseNames[p]).c_str(), sec, 100.0 * sec / total);
   }
   return summary;
+}
+
+// Marks the output as failed when the run throws, then rethrows.
+template <class F>
+RunSummary guarded(OutputWriter& out, F&& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    try {
+      out.set_attribute("status", std::string("failed: ") + e.what());
+      out.flush();
+    } catch (...) {  // NOLINT(bugprone-empty-catch): the original error matters more
+    }
+    throw;
+  }
+}
+
+}  // namespace
+
+void install_stop_handlers() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+bool stop_requested() { return g_stop_signal != 0; }
+void request_stop(int signal) { g_stop_signal = signal; }
+void clear_stop_request() { g_stop_signal = 0; }
+
+RunSummary run_simulation(const Config& config, std::ostream& log) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
+
+  const DerivedParameters derived = derive_parameters(config);
+  if (config.loading.strain > 0 && derived.shear_rate <= 0)
+    throw ConfigError("loading.shear_rate", "a zero shear rate never reaches loading.strain > 0");
+  log << describe(config) << std::flush;
+
+  // Open the output first: an unwritable path fails before any work.
+  OutputWriter out(config.output.file, config, derived);
+  out.set_attribute("status", std::string("running"));
+  out.flush();
+  return guarded(out, [&] {
+    Simulation sim(config);
+    sim.prepare([&](const char* phase, Real ratio) {
+      log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
+    });
+    out.set_attribute("preparation_time", sim.time());
+    sim.start_shear();
+    return shear(sim, out, RunProgress{}, config.output.file, log, wall);
+  });
+}
+
+RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
+  CheckpointHeader header = read_checkpoint_header(checkpoint);
+  if (!output.empty()) header.output = output;
+  header.config.output.file = header.output;
+  log << "resuming " << checkpoint << " at shear step " << header.progress.shear_step << " into " << header.output
+      << "\n"
+      << describe(header.config) << std::flush;
+  OutputWriter out = OutputWriter::reopen(header.output, header.progress.rows, header.progress.snapshots);
+  out.set_attribute("status", std::string("running"));
+  out.flush();
+  return guarded(out, [&] {
+    Simulation sim = load_checkpoint_simulation(checkpoint, header.config);
+    return shear(sim, out, header.progress, header.output, log, wall);
+  });
 }
 
 }  // namespace granheat

@@ -499,6 +499,31 @@ std::vector<std::int64_t> Hdf5File::read_int(const std::string& path,
   return read_all<std::int64_t>(file_, path_, path, H5T_INTEGER, H5T_NATIVE_INT64, shape);
 }
 
+// Restart support: rows written after a checkpoint are dropped by shrinking
+// the time series back to the checkpoint's row count.
+void Hdf5File::truncate_rows(const std::string& path, std::uint64_t rows) {
+  const std::string where = "dataset " + in_file(path, path_);
+  Handle dset = open_dataset(file_, path_, path);
+  std::vector<hsize_t> dims;
+  {
+    Handle space(H5Dget_space(dset.get()), H5Sclose);
+    if (!space.valid()) fail("cannot read the shape of " + where);
+    dims = extents(space.get(), where);
+  }
+  if (dims.empty()) throw IoError("cannot truncate scalar " + where);
+  if (dims[0] < rows)
+    throw IoError("cannot truncate " + where + " to " + std::to_string(rows) + " rows: it has only " +
+                  std::to_string(dims[0]));
+  dims[0] = rows;
+  if (H5Dset_extent(dset.get(), dims.data()) < 0) fail("cannot truncate " + where);
+}
+
+void Hdf5File::remove(const std::string& object_path) {
+  if (!object_exists(file_, object_path)) return;
+  if (H5Ldelete(file_, object_path.c_str(), H5P_DEFAULT) < 0)
+    fail("cannot remove " + in_file(object_path, path_));
+}
+
 void Hdf5File::flush() {
   if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush HDF5 file '" + path_ + "'");
 }

@@ -2,6 +2,9 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
+
+#include "granheat/core/error.hpp"
 
 namespace granheat {
 
@@ -44,6 +47,22 @@ OutputWriter::OutputWriter(const std::string& path, const Config& config, const 
   file_.create_group("/timeseries");
   file_.create_group("/snapshots");
   file_.flush();
+}
+
+OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snapshots) {
+  OutputWriter w(io::Hdf5File::open_readwrite(path));
+  if (!w.file_.exists("/timeseries") || !w.file_.exists("/snapshots"))
+    throw IoError("'" + path + "' is not a granheat output (no /timeseries or /snapshots)");
+  for (const std::string& name : w.file_.list_children("/timeseries"))
+    w.file_.truncate_rows("/timeseries/" + name, static_cast<std::uint64_t>(rows));
+  for (const std::string& name : w.file_.list_children("/snapshots")) {
+    char* end = nullptr;
+    const long index = std::strtol(name.c_str(), &end, 10);
+    if (end != nullptr && *end == '\0' && index >= snapshots) w.file_.remove("/snapshots/" + name);
+  }
+  w.snapshots_ = snapshots;
+  w.file_.flush();
+  return w;
 }
 
 void OutputWriter::append_scalar(const std::string& name, double v) {

@@ -349,6 +349,7 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(output, every_strain), positive),
       real(GH_FIELD(output, snapshot_every_strain), non_negative),
       real(GH_FIELD(output, progress_every_seconds), non_negative),
+      real(GH_FIELD(output, checkpoint_every_strain), non_negative),
   };
   return fields;
 }

@@ -1,7 +1,11 @@
 #pragma once
 // The run driver: prepare, shear to the target strain, measure and write at
-// the configured intervals, show progress, and close with a performance
-// summary (time per phase, grain-steps per second).
+// the configured intervals, checkpoint, show progress, and close with a
+// performance summary (time per phase, grain-steps per second).
+//
+// The output's root attribute `status` says how the run ended: "running"
+// (still going, or killed), "complete", "interrupted" (clean stop on SIGINT /
+// SIGTERM, a checkpoint was written) or "failed: <reason>".
 #include <iosfwd>
 #include <string>
 
@@ -11,16 +15,34 @@ namespace granheat {
 
 struct RunSummary {
   double wall_seconds = 0.0;
-  long shear_steps = 0;
-  long rows = 0, snapshots = 0;
+  long shear_steps = 0;  // steps done in this invocation
+  long rows = 0, snapshots = 0;  // in the output, in all
   double microseconds_per_grain_step = 0.0;
+  bool interrupted = false;   // stopped by a signal; a checkpoint was written
+  int stop_signal = 0;
+  std::string checkpoint;     // last checkpoint written ("" if none)
 };
 
-// Runs `config` and writes its output to config.output.file. Progress and the
-// summary go to `log`.
+// Runs `config` from scratch and writes its output to config.output.file.
+// Progress and the summary go to `log`.
 RunSummary run_simulation(const Config& config, std::ostream& log);
+
+// Continues the run stored in `checkpoint` into its output (or into `output`
+// when not empty: that file must hold the run's output up to the checkpoint).
+// Rows and snapshots written after the checkpoint are dropped first, so the
+// result equals an uninterrupted run.
+RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log);
 
 // Human-readable list of the derived parameters (for `granheat check`).
 std::string describe(const Config& config);
+
+// Clean stop: SIGINT and SIGTERM set a flag the run loop checks every step;
+// it then writes a checkpoint, flushes and returns (interrupted = true).
+void install_stop_handlers();
+bool stop_requested();
+// What the signal handler does (also for tests and drivers): stop at the end
+// of the current step. clear_stop_request() re-arms a stopped process.
+void request_stop(int signal);
+void clear_stop_request();
 
 }  // namespace granheat

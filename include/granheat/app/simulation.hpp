@@ -22,6 +22,7 @@
 #include "granheat/core/timers.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/integrate/velocity_verlet.hpp"
+#include "granheat/io/hdf5_file.hpp"
 #include "granheat/measure/heat_flux.hpp"
 #include "granheat/measure/measurement.hpp"
 #include "granheat/neighbor/neighbor_list.hpp"
@@ -85,6 +86,13 @@ class Simulation {
   // The gradients the config imposes: thermal.gradient, or with
   // thermal.measure_tensor g e_x, g e_y, g e_z (g = |thermal.gradient|, or 1).
   static std::vector<Vec3> imposed_gradients(const ThermalConfig& config);
+
+  // Checkpoints (app/checkpoint.cpp): the complete dynamic state, stored so
+  // that a restored simulation continues bitwise as the original would.
+  void save_state(io::Hdf5File& file, const std::string& group) const;
+  // Restores a state saved by save_state into a Simulation built from the
+  // same config and the saved grains.
+  void restore_state(const io::Hdf5File& file, const std::string& group);
 
  private:
   void init();

@@ -78,6 +78,11 @@ class Hdf5File {
   std::vector<std::int64_t> read_int(const std::string& path,
                                      std::vector<std::uint64_t>* shape = nullptr) const;
 
+  // Shrinks a time series (dim 0) to `rows` (<= its current length).
+  void truncate_rows(const std::string& path, std::uint64_t rows);
+  // Unlinks a group or dataset (and everything under it); no-op if absent.
+  void remove(const std::string& object_path);
+
   // Write everything buffered to disk, so the file is consistent and readable
   // even if the process is killed before closing it.
   void flush();

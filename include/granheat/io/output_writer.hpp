@@ -23,6 +23,10 @@ namespace granheat {
 class OutputWriter {
  public:
   OutputWriter(const std::string& path, const Config& config, const DerivedParameters& derived);
+  // Reopens an existing output to continue it after a checkpoint: time
+  // series are cut back to `rows` and snapshots from number `snapshots` on
+  // are removed (they were written after the checkpoint).
+  static OutputWriter reopen(const std::string& path, long rows, long snapshots);
 
   void append(const Measurement& m);
   // thermal: adds the per-grain temperatures (and k_direct in tensor mode).
@@ -39,6 +43,7 @@ class OutputWriter {
   void append_vector(const std::string& name, const Vec3& v);
   void append_tensor(const std::string& name, const Mat3& t);
   void append_thermal(const ThermalMeasurement& t);
+  explicit OutputWriter(io::Hdf5File file) : file_(std::move(file)) {}
   io::Hdf5File file_;
   long snapshots_ = 0;
 };

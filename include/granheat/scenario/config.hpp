@@ -83,6 +83,7 @@ struct OutputConfig {
   double every_strain = 0.02;          // timeseries interval
   double snapshot_every_strain = 0.1;  // snapshot interval (0: none)
   double progress_every_seconds = 2.0; // progress line interval on a terminal
+  double checkpoint_every_strain = 1.0;  // checkpoint interval (0: only on a clean stop)
 };
 
 struct Config {
