@@ -97,3 +97,17 @@ if(GRANHEAT_FUZZ)
   target_link_libraries(make_hdf5_seeds PRIVATE granheat_core)
 endif()
 # --------------------------- end of fuzzers block --------------------------
+
+# ---------------------------------------------------------------------------
+# Benchmarks (owned by bench; see docs/bench.md)
+# granheat_bench: granheat on the peers' common DEM problem, one variant per
+# call; bench/run.sh runs it side by side with LAMMPS and LIGGGHTS. Built by
+# default (Release is the default build type).
+# ---------------------------------------------------------------------------
+option(GRANHEAT_BENCH "Build the benchmark executable granheat_bench" ON)
+if(GRANHEAT_BENCH)
+  add_executable(granheat_bench ${PROJECT_SOURCE_DIR}/bench/granheat_bench.cpp)
+  target_link_libraries(granheat_bench PRIVATE granheat_core CLI11::CLI11)
+  target_compile_options(granheat_bench PRIVATE ${GRANHEAT_WARNINGS})
+endif()
+# --------------------------- end of benchmarks block -----------------------

@@ -4,8 +4,10 @@
 //
 // granheat::IoError (or any granheat::Error) is the expected outcome for a
 // corrupt file; any other exception, a crash or a sanitizer report is a
-// finding. Crashes inside libhdf5 itself are upstream bugs: see
-// fuzz/README.md for how they are handled.
+// finding, and so is an HDF5 identifier left open after the file is closed
+// (a handle our wrapper leaked). Crashes inside libhdf5 itself are upstream
+// bugs: see fuzz/README.md for how they are triaged.
+#include <hdf5.h>
 #include <unistd.h>
 
 #include <cstddef>
@@ -103,5 +105,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // not an HDF5 file, or one we reject: fine
   }
   std::remove(path.c_str());
+  // Every identifier the wrapper opened must be closed again, whatever failed.
+  const ssize_t open_ids = H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL);
+  if (open_ids != 0) {
+    std::fprintf(stderr, "fuzz_hdf5_reader: %zd HDF5 identifiers still open after closing the file\n", open_ids);
+    std::abort();
+  }
   return 0;
 }

@@ -1,9 +1,12 @@
 // granheat command line: run (fresh or --restart), check.
-// Exit codes: 0 done, 2 bad input or numerical failure, 3 unexpected error,
+// Exit codes: 0 done, 1 batch with failed runs, 2 bad input or numerical failure, 3 unexpected error,
 // 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <iostream>
+#include <tuple>
 
+#include "granheat/app/batch.hpp"
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/config.hpp"
@@ -28,10 +31,33 @@ int main(int argc, char** argv) {
   check->add_option("config", config_path, "config file (TOML)")->required();
   check->add_option("--set", overrides, "override a config key: section.key=value");
 
+  std::string sweep_path, shard = "0/1";
+  granheat::BatchOptions batch_options;
+  bool summary_only = false;
+  auto* batch = app.add_subcommand("batch", "run a parameter sweep (one process per run), then summarise it");
+  batch->add_option("sweep", sweep_path, "sweep file (TOML)")->required();
+  batch->add_option("-j,--jobs", batch_options.jobs, "runs at a time on this machine")->check(CLI::PositiveNumber);
+  batch->add_option("--shard", shard, "run only shard i of n (runs r with r mod n == i), e.g. for Slurm arrays");
+  batch->add_flag("--resume", batch_options.resume, "skip complete runs, continue the others from checkpoints");
+  batch->add_flag("--overwrite", batch_options.overwrite, "rerun runs whose outputs exist");
+  batch->add_flag("--summary-only", summary_only, "only (re)write summary.csv / summary.h5 from the outputs");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run && restart.empty() && config_path.empty()) throw granheat::ConfigError("config", "run needs a CONFIG file or --restart CHECKPOINT");
     if (*run) granheat::install_stop_handlers();
+    if (*batch) {
+      const granheat::Sweep sweep = granheat::load_sweep(sweep_path);
+      std::tie(batch_options.shard_index, batch_options.shard_count) = granheat::parse_shard(shard);
+      granheat::BatchReport report;
+      if (!summary_only) {
+        granheat::install_stop_handlers();
+        report = granheat::run_batch(sweep, batch_options, std::cerr);
+      }
+      granheat::write_batch_summary(sweep, std::cerr);
+      if (granheat::stop_requested()) return 128 + SIGTERM;
+      return report.failed > 0 ? 1 : 0;
+    }
     if (*run && !restart.empty()) {
       const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr);
       return s.interrupted ? 128 + s.stop_signal : 0;

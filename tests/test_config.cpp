@@ -204,7 +204,7 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
   const std::string toml = config_to_toml(parse_config(""));
   for (const char* section :
        {"[material]", "[grains]", "[loading]", "[cell]", "[preparation]", "[numerics]",
-        "[thermal]", "[output]"}) {
+        "[thermal]", "[heating]", "[output]"}) {
     EXPECT_NE(toml.find(section), std::string::npos) << section;
   }
   for (const std::string& key : config_keys()) {
@@ -212,7 +212,7 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
     const bool unset_optional = name == "normal_stress" || name == "shear_rate";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 46u);
+  EXPECT_EQ(config_keys().size(), 62u);
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {

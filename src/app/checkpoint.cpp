@@ -113,6 +113,7 @@ void Simulation::save_state(io::Hdf5File& f, const std::string& g) const {
   write_vec3(f, tg + "/tangential_displacement", table_.tangential_displacement);
   write_vec3(f, tg + "/rolling_angle", table_.rolling_angle);
   write_reals(f, tg + "/twist_angle", table_.twist_angle);
+  write_reals(f, tg + "/contact_radius", table_.contact_radius);
 
   f.set_attribute(g, "phase", static_cast<std::int64_t>(phase_));
   f.set_attribute(g, "time_step", dt_);
@@ -125,6 +126,10 @@ void Simulation::save_state(io::Hdf5File& f, const std::string& g) const {
   f.set_attribute(g, "last_pressure", last_pressure_);
   f.set_attribute(g, "control_mass", control_.mass);
   f.set_attribute(g, "control_stiffness", control_.stiffness);
+  f.set_attribute(g, "external_work", external_work_);
+  f.set_attribute(g, "heat_generated", heat_generated_);
+  f.set_attribute(g, "last_power", last_power_);
+  f.set_attribute(g, "has_last_power", static_cast<std::int64_t>(has_last_power_ ? 1 : 0));
 
   if (thermal_integrator_) {
     const std::string hg = g + "/thermal";
@@ -135,6 +140,8 @@ void Simulation::save_state(io::Hdf5File& f, const std::string& g) const {
     write_ints(f, hg + "/fixed", thermal_.fixed);
     write_reals(f, hg + "/ambient_conductance", thermal_.ambient_conductance);
     f.set_attribute(hg, "ambient_temperature", thermal_.ambient_temperature);
+    write_reals(f, hg + "/heat_deposit", heat_deposit_);
+    if (!reference_diameter_.empty()) write_reals(f, hg + "/reference_diameter", reference_diameter_);
   }
 }
 
@@ -153,6 +160,7 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   table_.tangential_displacement = unflatten(f.read_double(tg + "/tangential_displacement"), m, "history");
   table_.rolling_angle = unflatten(f.read_double(tg + "/rolling_angle"), m, "history");
   table_.twist_angle = read_reals(f, tg + "/twist_angle", m);
+  table_.contact_radius = read_reals(f, tg + "/contact_radius", m);
 
   const std::int64_t phase = f.read_attribute_int(g, "phase");
   if (phase < 0 || phase > static_cast<std::int64_t>(SimulationPhase::Shear))
@@ -168,6 +176,10 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   last_pressure_ = f.read_attribute_double(g, "last_pressure");
   control_.mass = f.read_attribute_double(g, "control_mass");
   control_.stiffness = f.read_attribute_double(g, "control_stiffness");
+  external_work_ = f.read_attribute_double(g, "external_work");
+  heat_generated_ = f.read_attribute_double(g, "heat_generated");
+  last_power_ = f.read_attribute_double(g, "last_power");
+  has_last_power_ = f.read_attribute_int(g, "has_last_power") != 0;
 
   const std::string hg = g + "/thermal";
   if (thermal_integrator_ != nullptr) {
@@ -179,6 +191,11 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
     thermal_.fixed = read_ints<char>(f, hg + "/fixed", n, 1);
     thermal_.ambient_conductance = read_reals(f, hg + "/ambient_conductance", n);
     thermal_.ambient_temperature = f.read_attribute_double(hg, "ambient_temperature");
+    heat_deposit_ = read_reals(f, hg + "/heat_deposit", n);
+    if (!reference_diameter_.empty()) {
+      reference_diameter_ = read_reals(f, hg + "/reference_diameter", n);
+      diameters_changed_ = true;
+    }
   }
   // The neighbour list is rebuilt: the merge keeps the history of every pair
   // in contact, and pairs not in contact carry none, so the forces (summed

@@ -66,14 +66,20 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   const Config& config = sim.config();
   const DerivedParameters& derived = sim.derived();
   const bool tty = isatty(STDERR_FILENO) != 0;
-  const double strain_per_step = derived.shear_rate * sim.time_step();
-  const long total_steps = config.loading.strain > 0 ? steps_for(config.loading.strain, strain_per_step) : 0;
-  const long row_every = steps_for(config.output.every_strain, strain_per_step);
-  const long snap_every =
-      config.output.snapshot_every_strain > 0 ? steps_for(config.output.snapshot_every_strain, strain_per_step) : 0;
-  const long checkpoint_every = config.output.checkpoint_every_strain > 0
-                                    ? steps_for(config.output.checkpoint_every_strain, strain_per_step)
-                                    : 0;
+  // The run's clock: strain for a shear run, time for a static one
+  // (loading.shear_rate = 0, loading.duration).
+  const bool sheared = derived.shear_rate > 0;
+  const double per_step = sheared ? derived.shear_rate * sim.time_step() : sim.time_step();
+  const double length = sheared ? config.loading.strain : config.loading.duration;
+  const OutputConfig& o = config.output;
+  const double row_interval = sheared ? o.every_strain : (o.every_time > 0 ? o.every_time : length / 100);
+  const double snap_interval = sheared ? o.snapshot_every_strain : o.snapshot_every_time;
+  const double checkpoint_interval =
+      o.checkpoint_every_strain <= 0 ? 0.0 : (sheared ? o.checkpoint_every_strain : length / 10);
+  const long total_steps = length > 0 ? steps_for(length, per_step) : 0;
+  const long row_every = row_interval > 0 ? steps_for(row_interval, per_step) : total_steps + 1;
+  const long snap_every = snap_interval > 0 ? steps_for(snap_interval, per_step) : 0;
+  const long checkpoint_every = checkpoint_interval > 0 ? steps_for(checkpoint_interval, per_step) : 0;
   const std::string checkpoint = checkpoint_path_for(output_path);
   const double target = derived.normal_stress;
 
@@ -110,8 +116,8 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
           heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
         else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
           heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
-        log << format("%sstrain %6.3f  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
-                      tty ? "\r" : "", m.strain, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
+        log << format(sheared ? "%sstrain %6.3f  sigma_yy/target" : "%stime %8.4g  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
+                      tty ? "\r" : "", sheared ? m.strain : m.time, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
                       m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
             << std::flush;
         last_progress = now;
@@ -207,8 +213,6 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
 
   const DerivedParameters derived = derive_parameters(config);
-  if (config.loading.strain > 0 && derived.shear_rate <= 0)
-    throw ConfigError("loading.shear_rate", "a zero shear rate never reaches loading.strain > 0");
   log << describe(config) << std::flush;
 
   // Open the output first: an unwritable path fails before any work.
@@ -221,7 +225,10 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
       log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
     });
     out.set_attribute("preparation_time", sim.time());
-    sim.start_shear();
+    if (derived.shear_rate > 0)
+      sim.start_shear();
+    else
+      sim.start_static();
     return shear(sim, out, RunProgress{}, config.output.file, log, wall);
   });
 }

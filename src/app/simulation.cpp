@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "granheat/core/error.hpp"
@@ -67,6 +68,41 @@ void Simulation::init_thermal() {
   thermal_.ambient_temperature = t.ambient_temperature;
   thermal_integrator_ = make_thermal_integrator(t);
   peculiar_velocity_.resize(n);
+  heat_deposit_.assign(n, 0.0);
+  if (config_.material.thermal_expansion != 0.0) reference_diameter_ = particles_.diameter;
+}
+
+void Simulation::apply_initial_heating() {
+  const HeatingConfig& h = config_.heating;
+  if (!thermal_integrator_ || !(h.hot_slab_to > h.hot_slab_from)) return;
+  const Real ly = cell_.lengths().y();
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const Real y = particles_.position[i].y() / ly;
+    if (y < h.hot_slab_from || y >= h.hot_slab_to) continue;
+    for (std::size_t f = 0; f < thermal_.fields(); ++f)
+      thermal_.field(f)[i] = h.hot_slab_temperature - thermal_.gradient[f].dot(particles_.position[i]);
+  }
+}
+
+void Simulation::account_energy(const ContactPassTotals& totals) {
+  // Power of the cell on the grains (see simulation.hpp), evaluated at the
+  // end of the step and integrated with the trapezoidal rule.
+  const Vec3 L = cell_.lengths();
+  const Real gamma_dot = phase_ == SimulationPhase::Shear ? cell_.shear_rate() : 0.0;
+  const Real strain_rate_y = cell_.height_rate() / L.y();
+  Real kinetic_xy = 0.0, moment = 0.0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const Real y = particles_.position[i].y() - 0.5 * L.y();
+    const Real vx = particles_.velocity[i].x() - gamma_dot * y;
+    kinetic_xy += particles_.mass[i] * vx * particles_.velocity[i].y();
+    moment += particles_.mass[i] * vx * y;
+  }
+  const Real power = -gamma_dot * (totals.virial_xy + kinetic_xy) - strain_rate_y * totals.virial_yy -
+                     gamma_dot * strain_rate_y * moment;
+  if (has_last_power_) external_work_ += 0.5 * dt_ * (power + last_power_);
+  last_power_ = power;
+  has_last_power_ = true;
+  heat_generated_ += totals.dissipated;
 }
 
 void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator) {
@@ -75,19 +111,84 @@ void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integ
 }
 
 void Simulation::advance_thermal(Real dt) {
+  const HeatingConfig& h = config_.heating;
+  const std::size_t n = particles_.size();
+  if (h.shear_heating || h.slab_power > 0) {
+    std::fill(thermal_.source.begin(), thermal_.source.end(), 0.0);
+    if (h.slab_power > 0) {
+      // Power shared by grain volume in the source slab, removed likewise in the sink slab.
+      const Real ly = cell_.lengths().y();
+      Real source_volume = 0.0, sink_volume = 0.0;
+      auto in = [&](std::size_t i, Real from, Real to) {
+        const Real y = particles_.position[i].y() / ly;
+        return y >= from && y < to;
+      };
+      for (std::size_t i = 0; i < n; ++i) {
+        const Real v = std::pow(particles_.diameter[i], 3);
+        if (in(i, h.source_slab_from, h.source_slab_to)) source_volume += v;
+        if (in(i, h.sink_slab_from, h.sink_slab_to)) sink_volume += v;
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        const Real v = std::pow(particles_.diameter[i], 3);
+        if (source_volume > 0 && in(i, h.source_slab_from, h.source_slab_to))
+          thermal_.source[i] += h.slab_power * v / source_volume;
+        if (sink_volume > 0 && in(i, h.sink_slab_from, h.sink_slab_to))
+          thermal_.source[i] -= h.slab_power * v / sink_volume;
+      }
+    }
+    if (h.shear_heating) {
+      // The energy dissipated since the last thermal step, as a constant power over it.
+      for (std::size_t i = 0; i < n; ++i) {
+        thermal_.source[i] += heat_deposit_[i] / dt;
+        heat_deposit_[i] = 0.0;
+      }
+    }
+  }
+  if (h.ambient_cycle_amplitude > 0)
+    thermal_.ambient_temperature = config_.thermal.ambient_temperature +
+                                   h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ /
+                                                                        h.ambient_cycle_period);
   for (std::size_t i = 0; i < particles_.size(); ++i) {
     peculiar_velocity_[i] = particles_.velocity[i];
     peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
   }
   thermal_integrator_->advance(thermal_, network_, particles_.position, peculiar_velocity_, dt);
+  if (!reference_diameter_.empty()) {
+    // Thermal expansion of field 0's temperature, mass kept (the density follows).
+    const Real alpha = config_.material.thermal_expansion, t0 = config_.thermal.initial_temperature;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real d = reference_diameter_[i] * (1.0 + alpha * (thermal_.temperature(0, i, particles_.position[i]) - t0));
+      particles_.diameter[i] = d;
+      particles_.inertia[i] = 0.1 * particles_.mass[i] * d * d;
+    }
+    diameters_changed_ = true;
+  }
 }
 
 ThermalMeasurement Simulation::measure_thermal() const {
   if (!thermal_integrator_) return {};
-  return measure_heat_flux(thermal_, network_, particles_, cell_);
+  ThermalMeasurement m = measure_heat_flux(thermal_, network_, particles_, cell_);
+  const auto bins = static_cast<std::size_t>(config_.output.profile_bins);
+  if (bins > 0) {
+    std::vector<Real> sum(bins, 0.0), count(bins, 0.0);
+    const Real ly = cell_.lengths().y();
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      const auto b = std::min(bins - 1, static_cast<std::size_t>(particles_.position[i].y() / ly * static_cast<Real>(bins)));
+      sum[b] += thermal_.temperature(0, i, particles_.position[i]);
+      count[b] += 1.0;
+    }
+    m.profile.resize(bins);
+    for (std::size_t b = 0; b < bins; ++b)
+      m.profile[b] = count[b] > 0 ? sum[b] / count[b] : std::numeric_limits<Real>::quiet_NaN();
+  }
+  return m;
 }
 
 void Simulation::rebuild_neighbors() {
+  // Grains that grew (thermal expansion) need a longer list cutoff.
+  if (particles_.max_diameter() > neighbors_.cutoff())
+    neighbors_ = NeighborList(particles_.max_diameter() * 1.02, neighbors_.skin());
+  diameters_changed_ = false;
   neighbors_.build(particles_, cell_);
   neighbors_.set_reference_shear(total_shear_displacement_);
   table_.assign_pairs(neighbors_.first(), neighbors_.second());
@@ -150,6 +251,24 @@ void Simulation::start_shear() {
   time_ = 0.0;
   strain_ = 0.0;
   phase_ = SimulationPhase::Shear;
+  reset_energy_budget();
+  apply_initial_heating();
+}
+
+void Simulation::start_static() {
+  cell_.set_shear_rate(0.0);
+  time_ = 0.0;
+  strain_ = 0.0;
+  phase_ = SimulationPhase::Relaxation;
+  reset_energy_budget();
+  apply_initial_heating();
+}
+
+void Simulation::reset_energy_budget() {
+  external_work_ = 0.0;
+  heat_generated_ = 0.0;
+  has_last_power_ = false;
+  std::fill(heat_deposit_.begin(), heat_deposit_.end(), 0.0);
 }
 
 Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
@@ -163,6 +282,8 @@ Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
   auto t = timers_.time(Phase::Measure);
   Measurement m = measure_state(particles_, cell_, sums, time_, strain_);
   m.thermal = measure_thermal();
+  m.external_work = external_work_;
+  m.heat_generated = heat_generated_;
   if (!std::isfinite(m.kinetic_energy) || !std::isfinite(m.sigma.sum()))
     throw NumericalError("non-finite state at step " + std::to_string(steps_) +
                          ": the time step (numerics.time_step_fraction) is likely too large");

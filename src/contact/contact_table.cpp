@@ -5,7 +5,7 @@ namespace granheat {
 void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second) {
   const std::size_t m = new_first.size();
   std::vector<Vec3> td(m, Vec3::Zero()), ra(m, Vec3::Zero());
-  std::vector<Real> ta(m, 0.0);
+  std::vector<Real> ta(m, 0.0), cr(m, 0.0);
   std::size_t old = 0;
   const std::size_t n_old = first.size();
   for (std::size_t c = 0; c < m; ++c) {
@@ -15,6 +15,7 @@ void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::
       td[c] = tangential_displacement[old];
       ra[c] = rolling_angle[old];
       ta[c] = twist_angle[old];
+      cr[c] = contact_radius[old];
     }
   }
   first = new_first;
@@ -22,6 +23,7 @@ void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::
   tangential_displacement = std::move(td);
   rolling_angle = std::move(ra);
   twist_angle = std::move(ta);
+  contact_radius = std::move(cr);
 }
 
 }  // namespace granheat

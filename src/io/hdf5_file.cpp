@@ -3,7 +3,14 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <system_error>
 #include <type_traits>
 #include <utility>
 
@@ -18,7 +25,7 @@ static_assert(std::is_same_v<hid_t, std::int64_t>);
 // Time-series chunks of ~16 KiB: big enough that per-chunk overhead is small,
 // small enough that the read-modify-write of a partial chunk on every append
 // (the dataset is reopened per call) stays cheap.
-constexpr std::size_t kTargetChunkBytes = 16 * 1024;
+constexpr std::size_t kTargetChunkBytes = std::size_t{16} * 1024;
 
 // Owns one hid_t and closes it with the matching H5?close, so that nothing
 // leaks when an exception unwinds through a half-finished operation.
@@ -65,9 +72,118 @@ std::string in_file(const std::string& object, const std::string& file) {
   return "'" + object + "' in '" + file + "'";
 }
 
-// The error stack is per thread in thread-safe builds, so this is done on
-// every open rather than once per process; it is idempotent and cheap.
-void silence_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+// Library settings made before every create / open (idempotent and cheap;
+// the error stack is per thread in thread-safe builds, so this is not done
+// once per process):
+// - no automatic printing of the error stack: fail() turns it into IoError;
+// - external links are not followed (the link class is unregistered): a file
+//   must not make the reader open other paths, e.g. a FIFO that would block
+//   it forever. granheat never writes external links.
+void silence_hdf5() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (H5Lis_registered(H5L_TYPE_EXTERNAL) > 0) H5Lunregister(H5L_TYPE_EXTERNAL);
+  H5Eclear2(H5E_DEFAULT);
+}
+
+// ------------------------------------------------------------ untrusted input
+// libhdf5 1.10 trusts much of what it reads: a corrupt or hostile file can
+// crash it or make it allocate without bound. So the reader checks what it
+// can before it hands a file, a shape or a size to the library. What is left
+// inside libhdf5 is listed in fuzz/README.md (found by fuzz/fuzz_hdf5_reader).
+
+// Format spec, "Superblock": the signature is at offset 0 or, after a user
+// block, at 512, 1024, 2048, ...
+constexpr std::array<char, 8> kSignature = {'\211', 'H', 'D', 'F', '\r', '\n', '\032', '\n'};
+
+// `path` must be a regular file with a superblock of a version libhdf5 1.10
+// knows (0-3) and 2, 4 or 8-byte file addresses and lengths (every writer
+// uses 8; 16 and 32 are legal but untested paths in the library).
+void check_file_header(const std::string& path, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) {
+    throw IoError(what + ": " + (ec ? ec.message() : std::string("no such file")));
+  }
+  if (!fs::is_regular_file(status)) throw IoError(what + ": not a regular file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw IoError(what + ": " + ec.message());
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(what + ": cannot read the file");
+  std::array<char, 16> head{};
+  for (std::uintmax_t offset = 0; offset + head.size() <= size; offset = offset == 0 ? 512 : 2 * offset) {
+    in.seekg(static_cast<std::streamoff>(offset));
+    if (!in.read(head.data(), head.size())) break;
+    if (!std::equal(kSignature.begin(), kSignature.end(), head.begin())) continue;
+    const int version = static_cast<unsigned char>(head[8]);
+    if (version > 3) throw IoError(what + ": unsupported HDF5 superblock version " + std::to_string(version));
+    // Sizes of addresses and lengths: bytes 13, 14 (versions 0, 1) or 9, 10.
+    const std::size_t at = version < 2 ? 13 : 9;
+    for (const std::size_t i : {at, at + 1}) {
+      const int bytes = static_cast<unsigned char>(head[i]);
+      if (bytes != 2 && bytes != 4 && bytes != 8) {
+        throw IoError(what + ": unsupported HDF5 superblock (" + std::to_string(bytes) +
+                      "-byte file addresses or lengths)");
+      }
+    }
+    return;
+  }
+  throw IoError(what + ": not an HDF5 file (no HDF5 signature)");
+}
+
+// Bytes a single read may produce from a file of `file_size` bytes. Raw data
+// of contiguous and compact datasets lies inside the file; chunked data may
+// be sparse (unwritten chunks read as the fill value) or compressed, which
+// deflate does at most ~1000:1. A corrupt shape must not make the reader (or
+// libhdf5, which allocates whole chunks) ask for gigabytes.
+constexpr std::uint64_t kMinReadBudget = std::uint64_t{64} << 20;  // 64 MiB
+constexpr std::uint64_t kMaxExpansion = 1024;
+
+std::uint64_t file_size(hid_t file, const std::string& what) {
+  hsize_t size = 0;
+  if (H5Fget_filesize(file, &size) < 0) fail("cannot get the size of the file of " + what);
+  return size;
+}
+
+std::uint64_t read_budget(std::uint64_t file_size) {
+  const std::uint64_t scaled = file_size > std::numeric_limits<std::uint64_t>::max() / kMaxExpansion
+                                   ? std::numeric_limits<std::uint64_t>::max()
+                                   : file_size * kMaxExpansion;
+  return std::max(kMinReadBudget, scaled);
+}
+
+// Numeric types: HDF5 can describe floats and integers of any size; we read
+// the ones a writer produces (1-16 bytes) and leave the rest alone.
+constexpr std::size_t kMaxNumberBytes = 16;
+
+// The stored type's size in bytes, checked to be that of a plain number.
+std::size_t number_size(hid_t type, const std::string& what) {
+  const std::size_t size = H5Tget_size(type);
+  if (size == 0) fail("cannot read the type of " + what);
+  if (size > kMaxNumberBytes) throw IoError(what + " has an unsupported " + std::to_string(size) + "-byte type");
+  return size;
+}
+
+// H5Literate callback: appends the link name to a std::vector<std::string>.
+template <class LinkInfo>
+herr_t append_link_name(hid_t /*group*/, const char* name, const LinkInfo* /*info*/, void* names) {
+  try {
+    static_cast<std::vector<std::string>*>(names)->emplace_back(name);
+  } catch (...) {
+    return -1;  // never let an exception cross the C library
+  }
+  return 0;
+}
+
+// Appends the names of the links in `group` in libhdf5's native order.
+herr_t append_link_names(hid_t group, std::vector<std::string>& names) {
+  hsize_t next = 0;
+#if H5_VERSION_GE(1, 12, 0)
+  return H5Literate2(group, H5_INDEX_NAME, H5_ITER_NATIVE, &next, append_link_name<H5L_info2_t>, &names);
+#else
+  return H5Literate(group, H5_INDEX_NAME, H5_ITER_NATIVE, &next, append_link_name<H5L_info_t>, &names);
+#endif
+}
 
 bool object_exists(hid_t file, const std::string& path) {
   if (path.empty()) return false;
@@ -182,6 +298,69 @@ void write_fixed(hid_t file, const std::string& file_path, const std::string& pa
     fail("cannot write " + where);
 }
 
+// Number of elements of a dataset of shape `dims` and stored type `type`,
+// after checking (before anything is allocated or read) that the shape, the
+// type and the storage layout are consistent with each other and the file.
+template <class T>
+std::size_t checked_size(hid_t file, hid_t dset, hid_t type, const std::vector<hsize_t>& dims,
+                         const std::string& where) {
+  const std::size_t stored = number_size(type, where);
+  if (std::find(dims.begin(), dims.end(), hsize_t{0}) != dims.end()) return 0;  // nothing is read
+  const std::uint64_t file_bytes = file_size(file, where);
+  const std::uint64_t budget = read_budget(file_bytes);
+  const std::uint64_t widest = std::max<std::uint64_t>(stored, sizeof(T));
+  std::uint64_t n = 1;
+  for (const hsize_t d : dims) {
+    if (d > budget / widest / n) {
+      throw IoError(where + " is implausibly large for a file of " + std::to_string(file_bytes) + " bytes: shape " +
+                    shape_string(dims));
+    }
+    n *= d;
+  }
+  const std::uint64_t bytes = n * stored;  // in the file, before conversion
+  Handle dcpl(H5Dget_create_plist(dset), H5Pclose);
+  if (!dcpl.valid()) fail("cannot read the storage properties of " + where);
+  // Raw data in other files (external storage, virtual datasets) is not
+  // followed, like external links.
+  const int external = H5Pget_external_count(dcpl.get());
+  if (external < 0) fail("cannot read the storage properties of " + where);
+  if (external > 0) throw IoError(where + " keeps its data in external files (not supported)");
+  switch (H5Pget_layout(dcpl.get())) {
+    case H5D_COMPACT:
+    case H5D_CONTIGUOUS: {
+      H5D_space_status_t status{};
+      if (H5Dget_space_status(dset, &status) < 0) fail("cannot read the storage of " + where);
+      if (status != H5D_SPACE_STATUS_ALLOCATED) break;  // never written: reads the fill value
+      const std::uint64_t storage = H5Dget_storage_size(dset);
+      if (storage != bytes) {
+        throw IoError(where + " is corrupt: " + std::to_string(storage) + " bytes of storage for shape " +
+                      shape_string(dims) + " of " + std::to_string(stored) + "-byte values");
+      }
+      const haddr_t offset = H5Dget_offset(dset);  // contiguous only
+      if (offset != HADDR_UNDEF && (offset > file_bytes || bytes > file_bytes - offset)) {
+        throw IoError(where + " is corrupt: its data lies beyond the end of the file");
+      }
+      break;
+    }
+    case H5D_CHUNKED: {
+      std::array<hsize_t, H5S_MAX_RANK> chunk{};
+      const int rank = H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
+      if (rank < 0) fail("cannot read the chunk shape of " + where);
+      if (static_cast<std::size_t>(rank) != dims.size()) throw IoError(where + " is corrupt: chunk rank mismatch");
+      std::uint64_t chunk_bytes = stored;
+      for (int k = 0; k < rank; ++k) {
+        const hsize_t c = chunk[static_cast<std::size_t>(k)];
+        if (c == 0 || c > budget / chunk_bytes) throw IoError(where + " is corrupt: implausible chunk shape");
+        chunk_bytes *= c;
+      }
+      break;
+    }
+    case H5D_VIRTUAL: throw IoError(where + " is a virtual dataset (not supported)");
+    default: fail("cannot read the storage layout of " + where);
+  }
+  return static_cast<std::size_t>(n);
+}
+
 template <class T>
 std::vector<T> read_all(hid_t file, const std::string& file_path, const std::string& path,
                         H5T_class_t expected, hid_t mem_type, std::vector<std::uint64_t>* shape) {
@@ -193,8 +372,7 @@ std::vector<T> read_all(hid_t file, const std::string& file_path, const std::str
   Handle space(H5Dget_space(dset.get()), H5Sclose);
   if (!space.valid()) fail("cannot read the shape of " + where);
   const std::vector<hsize_t> dims = extents(space.get(), where);
-  std::size_t n = 1;
-  for (hsize_t d : dims) n *= static_cast<std::size_t>(d);
+  const std::size_t n = checked_size<T>(file, dset.get(), type.get(), dims, where);
   std::vector<T> out(n);
   // HDF5 converts from the stored type (e.g. float32, int32) to T.
   if (n > 0 && H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
@@ -231,6 +409,7 @@ T read_scalar_attribute(hid_t file, const std::string& file_path, const std::str
   Handle type(H5Aget_type(attr.get()), H5Tclose);
   if (!type.valid()) fail("cannot read the type of " + where);
   require_class(type.get(), expected, where);
+  (void)number_size(type.get(), where);
   T value{};
   if (H5Aread(attr.get(), mem_type, &value) < 0) fail("cannot read " + where);
   return value;
@@ -262,8 +441,18 @@ Handle string_type(std::size_t size, H5T_cset_t cset) {
 
 hid_t open_file(const std::string& path, unsigned flags, const char* mode) {
   silence_hdf5();
-  const hid_t id = H5Fopen(path.c_str(), flags, H5P_DEFAULT);
-  if (id < 0) fail("cannot open HDF5 file '" + path + "' " + mode);
+  const std::string what = "cannot open HDF5 file '" + path + "' " + mode;
+  check_file_header(path, what);
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (!fapl.valid()) fail(what);
+#if H5_VERSION_GE(1, 10, 7)
+  // No file lock for reading: a reader neither blocks nor is blocked by a
+  // writer (it sees what the writer's last flush() wrote), and file systems
+  // without flock work.
+  if (flags == H5F_ACC_RDONLY && H5Pset_file_locking(fapl.get(), false, true) < 0) fail(what);
+#endif
+  const hid_t id = H5Fopen(path.c_str(), flags, fapl.get());
+  if (id < 0) fail(what);
   return id;
 }
 
@@ -326,19 +515,16 @@ std::vector<std::string> Hdf5File::list_children(const std::string& group_path) 
   if (!group.valid()) fail("cannot open " + where);
   H5G_info_t info;
   if (H5Gget_info(group.get(), &info) < 0) fail("cannot list " + where);
-  // Index-based lookup instead of H5Literate: no C callback to guard.
+  // Every link and every name takes space in the file: larger counts or
+  // lengths come from a corrupt file and must not size an allocation.
+  const std::uint64_t bytes = file_size(file_, where);
+  if (info.nlinks > bytes) throw IoError("cannot list " + where + ": corrupt link count " + std::to_string(info.nlinks));
   std::vector<std::string> names;
-  names.reserve(info.nlinks);
-  for (hsize_t i = 0; i < info.nlinks; ++i) {
-    const ssize_t len = H5Lget_name_by_idx(group.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i,
-                                           nullptr, 0, H5P_DEFAULT);
-    if (len < 0) fail("cannot list " + where);
-    std::string name(static_cast<std::size_t>(len), '\0');
-    if (H5Lget_name_by_idx(group.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(),
-                           name.size() + 1, H5P_DEFAULT) < 0)
-      fail("cannot list " + where);
-    names.push_back(std::move(name));
-  }
+  names.reserve(std::min<hsize_t>(info.nlinks, 1024));
+  // One pass in native order, sorted here. (H5Lget_name_by_idx in name order
+  // makes libhdf5 build, and on a corrupt file mis-free, a table of all the
+  // links of a group in dense storage, once per call.)
+  if (append_link_names(group.get(), names) < 0) fail("cannot list " + where);
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -399,6 +585,9 @@ std::string Hdf5File::read_attribute_string(const std::string& object_path,
     return value;
   }
   const std::size_t size = H5Tget_size(stored.get());
+  if (size == 0) fail("cannot read the type of " + where);
+  // The value is stored in the file: a larger size is corrupt.
+  if (size > file_size(file_, where)) throw IoError(where + " is corrupt: " + std::to_string(size) + "-byte string");
   // NULLPAD of the full stored size: a NULLTERM type would drop the last
   // character of a string that fills the whole field.
   Handle mem = string_type(size, cset);

@@ -91,6 +91,8 @@ void OutputWriter::append(const Measurement& m) {
   append_scalar("contacts", m.contacts);
   append_scalar("kinetic_energy", m.kinetic_energy);
   append_scalar("elastic_energy", m.elastic_energy);
+  append_scalar("external_work", m.external_work);
+  append_scalar("heat_generated", m.heat_generated);
   append_tensor("sigma", m.sigma);
   append_tensor("sigma_n", m.sigma_n);
   append_tensor("sigma_t", m.sigma_t);
@@ -122,6 +124,8 @@ void OutputWriter::append_thermal(const ThermalMeasurement& t) {
   file_.append_row("/timeseries/k_along_gradient", t.k_along_gradient, {f});
   file_.append_row("/timeseries/k_cond_along_gradient", t.k_cond_along_gradient, {f});
   file_.append_row("/timeseries/mean_temperature", t.mean_temperature, {f});
+  if (!t.profile.empty())
+    file_.append_row("/timeseries/temperature_profile", t.profile, {static_cast<std::uint64_t>(t.profile.size())});
   if (!t.tensor) return;
   append_tensor("k_direct", t.k_direct);
   append_tensor("k_direct_cond", t.k_direct_cond);

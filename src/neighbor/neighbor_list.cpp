@@ -1,5 +1,7 @@
 #include "granheat/neighbor/neighbor_list.hpp"
 
+#include <limits>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -103,27 +105,43 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell) {
     }
   }
   position_at_build_ = p.position;
+  diameter_at_build_ = p.diameter;
   length_at_build_ = L;
   ++builds_;
 }
 
-bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear) const {
+Real NeighborList::max_growth(const Particles& p) const {
+  if (diameter_at_build_.size() != p.size()) return std::numeric_limits<Real>::infinity();
+  Real g = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) g = std::max(g, p.diameter[i] - diameter_at_build_[i]);
+  return g;
+}
+
+bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear,
+                                 Real growth) const {
   if (position_at_build_.size() != p.size()) return true;
   const Vec3& L = cell.lengths();
   const Real d_gamma = (total_shear - shear_at_build_) / L.y();
   const Vec3 d_eps = L.cwiseQuotient(length_at_build_) - Vec3::Ones();
+  const Real shear = total_shear - shear_at_build_;
   Real max2 = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& x0 = position_at_build_[i];
     // Displacement since the build (nearest image handles wrapping), minus
-    // the affine shear and dilation of the build position.
+    // the affine shear and dilation of the build position. The affine shear
+    // is that of the mean flow gamma_dot (y - Ly/2) e_x
+    // (LeesEdwardsCell::streaming_velocity), zero at mid-height: measured
+    // from y = 0 instead, every grain would carry a spurious uniform drift of
+    // half the offset change and the list would be rebuilt Ly / (2 radius)
+    // times too often.
     Vec3 d = cell.nearest_image(x0, p.position[i]).branch;
-    d.x() -= d_gamma * x0.y();
+    d.x() -= shear * (x0.y() / length_at_build_.y() - 0.5);
     d -= d_eps.cwiseProduct(x0);
     max2 = std::max(max2, d.squaredNorm());
   }
   const Real affine = (std::abs(d_gamma) + d_eps.cwiseAbs().maxCoeff()) * radius();
-  return 2.0 * std::sqrt(max2) + affine > skin_;
+  // Grains that grew by up to `growth` reach further by as much.
+  return 2.0 * std::sqrt(max2) + affine + growth > skin_;
 }
 
 }  // namespace granheat

@@ -308,6 +308,7 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(material, rolling_limit), non_negative),
       real(GH_FIELD(material, twisting_limit), non_negative),
       real(GH_FIELD(material, tangential_damping), non_negative),
+      real(GH_FIELD(material, thermal_expansion), any),
 
       integer(GH_FIELD(grains, count), closed(2, 100000000)),
       real(GH_FIELD(grains, diameter), positive),
@@ -319,6 +320,7 @@ const std::vector<Field>& schema() {
       optional_real(GH_FIELD(loading, inertial_number), open_closed(0, 10)),
       optional_real(GH_FIELD(loading, shear_rate), non_negative),
       real(GH_FIELD(loading, strain), non_negative),
+      real(GH_FIELD(loading, duration), non_negative),
 
       vec3(GH_FIELD(cell, aspect), positive),
       real(GH_FIELD(cell, initial_solid_fraction), open_closed(0, 0.5)),
@@ -345,11 +347,26 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(thermal, ambient_temperature), any),
       real(GH_FIELD(thermal, ambient_coefficient), non_negative),
 
+      boolean(GH_FIELD(heating, shear_heating)),
+      real(GH_FIELD(heating, hot_slab_from), closed(0, 1)),
+      real(GH_FIELD(heating, hot_slab_to), closed(0, 1)),
+      real(GH_FIELD(heating, hot_slab_temperature), any),
+      real(GH_FIELD(heating, source_slab_from), closed(0, 1)),
+      real(GH_FIELD(heating, source_slab_to), closed(0, 1)),
+      real(GH_FIELD(heating, sink_slab_from), closed(0, 1)),
+      real(GH_FIELD(heating, sink_slab_to), closed(0, 1)),
+      real(GH_FIELD(heating, slab_power), non_negative),
+      real(GH_FIELD(heating, ambient_cycle_amplitude), non_negative),
+      real(GH_FIELD(heating, ambient_cycle_period), non_negative),
+
       string(GH_FIELD(output, file), non_empty),
       real(GH_FIELD(output, every_strain), positive),
       real(GH_FIELD(output, snapshot_every_strain), non_negative),
       real(GH_FIELD(output, progress_every_seconds), non_negative),
       real(GH_FIELD(output, checkpoint_every_strain), non_negative),
+      real(GH_FIELD(output, every_time), non_negative),
+      real(GH_FIELD(output, snapshot_every_time), non_negative),
+      integer(GH_FIELD(output, profile_bins), closed(0, 100000)),
   };
   return fields;
 }
@@ -506,6 +523,38 @@ void check_and_complete(Config& c) {
     throw ConfigError("thermal.measure_tensor",
                       "the tensor measurement needs the thermal model: set thermal.enabled = true");
   }
+  if (l.shear_rate && *l.shear_rate == 0.0) {
+    if (l.strain > 0)
+      throw ConfigError("loading.strain", "a zero loading.shear_rate never reaches a strain > 0: set "
+                                          "loading.strain = 0 and loading.duration for a static run");
+  } else if (l.duration > 0) {
+    throw ConfigError("loading.duration", "is for static runs (loading.shear_rate = 0); a shear run stops "
+                                          "at loading.strain");
+  }
+  const HeatingConfig& h = c.heating;
+  const bool heating = h.shear_heating || h.hot_slab_to > h.hot_slab_from || h.slab_power > 0 ||
+                       h.ambient_cycle_amplitude > 0;
+  if (heating && !t.enabled)
+    throw ConfigError("heating", "the heating scenarios need the thermal model: set thermal.enabled = true");
+  if (c.material.thermal_expansion != 0 && !t.enabled)
+    throw ConfigError("material.thermal_expansion", "needs the thermal model: set thermal.enabled = true");
+  if (h.hot_slab_to < h.hot_slab_from)
+    throw ConfigError("heating.hot_slab_to", "must not be below heating.hot_slab_from");
+  if (h.slab_power > 0) {
+    if (!(h.source_slab_to > h.source_slab_from))
+      throw ConfigError("heating.source_slab_to", "must be above heating.source_slab_from when slab_power > 0");
+    if (!(h.sink_slab_to > h.sink_slab_from))
+      throw ConfigError("heating.sink_slab_to", "must be above heating.sink_slab_from when slab_power > 0");
+    if (h.source_slab_from < h.sink_slab_to && h.sink_slab_from < h.source_slab_to)
+      throw ConfigError("heating.sink_slab_from", "the source and sink slabs overlap");
+  }
+  if (h.ambient_cycle_amplitude > 0 && h.ambient_cycle_period <= 0)
+    throw ConfigError("heating.ambient_cycle_period", "must be > 0 when ambient_cycle_amplitude > 0");
+  if (h.ambient_cycle_amplitude > 0 && t.ambient_coefficient <= 0)
+    throw ConfigError("heating.ambient_cycle_amplitude",
+                      "cycles the ambient temperature, which needs thermal.ambient_coefficient > 0");
+  if (c.output.profile_bins > 0 && !t.enabled)
+    throw ConfigError("output.profile_bins", "the temperature profile needs the thermal model");
   if (t.measure_tensor && !is_zero(t.gradient)) {
     throw ConfigError("thermal.measure_tensor",
                       "contradicts a non-zero thermal.gradient: the tensor mode imposes its own "

@@ -45,6 +45,9 @@ class Simulation {
   // Superimposes the mean shear flow and switches the shear and the Ly
   // control on.
   void start_shear();
+  // Static run at constant sigma_yy (no shear): resets the clocks and the
+  // energy budget and applies the initial heating of the config.
+  void start_static();
   void set_phase(SimulationPhase phase) { phase_ = phase; }
 
   template <class Observer = NoObserver>
@@ -70,6 +73,15 @@ class Simulation {
   void set_time_step(Real dt) { dt_ = dt; }
   [[nodiscard]] Real last_sigma_yy() const { return last_sigma_yy_; }
   [[nodiscard]] Real last_pressure() const { return last_pressure_; }
+  // Energy budget since the start of the shear (or static) run:
+  // external_work = integral of the power of the cell on the grains,
+  //   P = -gamma_dot V (sigma_xy + sigma^kin_xy) - (dLy/dt / Ly) V sigma_yy
+  //       - gamma_dot (dLy/dt / Ly) sum_i m_i v'_x,i (y_i - Ly/2),
+  // heat_generated = energy dissipated at the contacts (damping, sliding,
+  // rolling, twisting). Then external_work = heat_generated + change of
+  // (kinetic + elastic energy), up to the time-discretisation error.
+  [[nodiscard]] Real external_work() const { return external_work_; }
+  [[nodiscard]] Real heat_generated() const { return heat_generated_; }
   // Forces the neighbour list and contact table to be rebuilt now.
   void rebuild_neighbors();
 
@@ -99,6 +111,17 @@ class Simulation {
   void init_thermal();
   void move_cell(Real dt);
   void advance_thermal(Real dt);
+  void apply_initial_heating();
+  void reset_energy_budget();
+  void account_energy(const ContactPassTotals& totals);
+  void deposit_heat(const ContactRecord& c) {
+    heat_deposit_[c.i] += 0.5 * c.dissipated;
+    heat_deposit_[c.j] += 0.5 * c.dissipated;
+  }
+  struct HeatDeposit {
+    Simulation* sim;
+    void operator()(const ContactRecord& c) const { sim->deposit_heat(c); }
+  };
 
   Config config_;
   DerivedParameters derived_;
@@ -120,6 +143,12 @@ class Simulation {
   ThermalNetwork network_;
   std::unique_ptr<ThermalIntegrator> thermal_integrator_;
   std::vector<Vec3> peculiar_velocity_;  // advection of theta, reused
+  std::vector<Real> heat_deposit_;       // shear heating: energy per grain since the last thermal step
+  std::vector<Real> reference_diameter_; // thermal expansion: diameters at the initial temperature
+  Real external_work_ = 0.0, heat_generated_ = 0.0;
+  Real last_power_ = 0.0;
+  bool has_last_power_ = false;
+  bool diameters_changed_ = false;  // thermal expansion: check the list against the new sizes
 };
 
 template <class Observer>
@@ -132,12 +161,19 @@ ContactPassTotals Simulation::step(Observer&& observe) {
   }
   {
     auto t = timers_.time(Phase::Neighbor);
-    if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_)) rebuild_neighbors();
+    const Real growth = diameters_changed_ ? std::max<Real>(0.0, neighbors_.max_growth(particles_)) : 0.0;
+    if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth)) rebuild_neighbors();
   }
   ContactPassTotals totals;
   {
     auto t = timers_.time(Phase::Contacts);
-    if (thermal_integrator_) {
+    if (thermal_integrator_ && config_.heating.shear_heating) {
+      network_.clear();
+      NetworkRecorder record_network{&network_};
+      HeatDeposit deposit{this};
+      auto all = observe_all(observe, record_network, deposit);
+      totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, all);
+    } else if (thermal_integrator_) {
       network_.clear();
       NetworkRecorder record_network{&network_};
       auto both = observe_all(observe, record_network);
@@ -149,6 +185,7 @@ ContactPassTotals Simulation::step(Observer&& observe) {
   {
     auto t = timers_.time(Phase::Integrate);
     half_kick(particles_, dt_);
+    account_energy(totals);
   }
   if (thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0) {
     auto t = timers_.time(Phase::Thermal);

@@ -78,11 +78,20 @@ class LeesEdwardsCell {
   // boundary shifts x by the offset and v_x by the velocity jump.
   void wrap(Vec3& x, Vec3& v) const {
     if (x.y() >= length_.y() || x.y() < 0.0) {
-      const Real k = std::floor(x.y() / length_.y());
-      x.y() -= k * length_.y();
+      Real k = std::floor(x.y() / length_.y());
+      Real y = x.y() - k * length_.y();
+      // Round-off at the faces (y = -1e-18 gives k = -1 and y = Ly): a grain
+      // on the top face is the bottom-face grain one image up, so it takes
+      // one more crossing (the x and v_x shifts must match the y shift).
+      if (y >= length_.y()) {
+        y = 0.0;
+        k += 1.0;
+      } else if (y < 0.0) {
+        y = 0.0;
+      }
+      x.y() = y;
       x.x() -= k * shear_offset_;
       v.x() -= k * shear_rate_ * length_.y();
-      if (x.y() >= length_.y()) x.y() = 0.0;  // round-off at the edge
     }
     x.x() = wrap_periodic(x.x(), length_.x());
     x.z() = wrap_periodic(x.z(), length_.z());

@@ -18,6 +18,7 @@ struct ContactTable {
   std::vector<Vec3> tangential_displacement;
   std::vector<Vec3> rolling_angle;
   std::vector<Real> twist_angle;
+  std::vector<Real> contact_radius;  // a at the last update (0: new); the springs' energy balance uses it
 
   [[nodiscard]] std::size_t size() const { return first.size(); }
 
@@ -29,6 +30,7 @@ struct ContactTable {
     tangential_displacement[c].setZero();
     rolling_angle[c].setZero();
     twist_angle[c] = 0.0;
+    contact_radius[c] = 0.0;
   }
 };
 

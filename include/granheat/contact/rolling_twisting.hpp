@@ -5,7 +5,10 @@
 // psi_r (tangent-plane vector) and psi_t (about n) accumulate the relative
 // rotation of j w.r.t. i. The limit coefficients default to 1 and 8/15 (the
 // seed's "8/15" is garbled) and are configurable. Past a limit the angle is
-// rescaled so the spring sits at the limit (the excess is dissipated).
+// rescaled so the spring sits at the limit; the dissipated energy is the
+// spring's balance over the step (stored before - moment . relative rotation
+// - stored after) plus the energy lost by the change of stiffness, as for the
+// tangential spring.
 #include <cmath>
 
 #include "granheat/core/types.hpp"
@@ -24,21 +27,27 @@ struct RollingResistance {
     Real dissipated = 0;
   };
   // w_roll: tangent-plane part of omega_j - omega_i.
-  [[nodiscard]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn, Real step) const {
+  [[nodiscard]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn, Real step,
+                              Real a_prev) const {
     rotate_into_plane(psi, n);
-    psi += w_roll * step;
     const Real k = rotational_stiffness(youngs_modulus, a);
+    const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * psi.squaredNorm();
+    const Real stored_before = 0.5 * k * psi.squaredNorm();
+    psi += w_roll * step;
     Result r;
     r.moment = -k * psi;
     const Real limit = limit_coefficient * a * fn;
     const Real m2 = r.moment.squaredNorm();
+    r.dissipated = stiffness_loss;
     if (m2 > limit * limit) {
-      const Real before = psi.squaredNorm();
       r.moment *= limit / std::sqrt(m2);
-      psi = -r.moment / k;
-      r.dissipated = 0.5 * k * (before - psi.squaredNorm());
+      psi = k > 0.0 ? Vec3(-r.moment / k) : Vec3::Zero();
+      r.dissipated += stored_before - r.moment.dot(w_roll) * step - 0.5 * k * psi.squaredNorm();
     }
     return r;
+  }
+  [[nodiscard]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn, Real step) const {
+    return update(psi, n, w_roll, a, fn, step, a);
   }
 };
 
@@ -51,19 +60,24 @@ struct TwistResistance {
     Real moment = 0;  // on j, about n
     Real dissipated = 0;
   };
-  [[nodiscard]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step) const {
-    psi += w_twist * step;
+  [[nodiscard]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step, Real a_prev) const {
     const Real k = rotational_stiffness(youngs_modulus, a);
+    const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * psi * psi;
+    const Real stored_before = 0.5 * k * psi * psi;
+    psi += w_twist * step;
     Result r;
     r.moment = -k * psi;
     const Real limit = limit_coefficient * friction * a * fn;
+    r.dissipated = stiffness_loss;
     if (std::abs(r.moment) > limit) {
-      const Real before = psi * psi;
       r.moment = std::copysign(limit, r.moment);
-      psi = -r.moment / k;
-      r.dissipated = 0.5 * k * (before - psi * psi);
+      psi = k > 0.0 ? -r.moment / k : 0.0;
+      r.dissipated += stored_before - r.moment * w_twist * step - 0.5 * k * psi * psi;
     }
     return r;
+  }
+  [[nodiscard]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step) const {
+    return update(psi, w_twist, a, fn, step, a);
   }
 };
 

@@ -5,8 +5,16 @@
 // The stored displacement dt is first rotated into the current tangent plane
 // (normal part removed, length kept), then incremented by vt * step.
 // Coulomb: if |Ft| > mu Fn, dt is rescaled so that |kt dt| = mu Fn: the spring
-// stays consistent and the rescale only removes energy (returned as the
-// dissipated work of sliding).
+// stays consistent and the rescale only removes energy. The dissipated work of
+// sliding is the energy balance of the spring over the step,
+//   D = kt |dt_before|^2 / 2 - Ft . vt step - kt |dt_after|^2 / 2
+// (stored before + work of the grains' relative motion against the force
+// actually applied - stored after), e.g. mu Fn |vt| step in steady sliding
+// and exactly 0 when mu = 0. The incremental spring with kt = E a is not
+// conservative as a changes (a_prev: a at the previous step): the energy it
+// loses or gains that way, (kt_prev - kt) |dt|^2 / 2, is counted as
+// dissipated too (it may be negative while a contact loads), so that the work
+// on the grains, the stored energies and the dissipation add up.
 #include <cmath>
 
 #include "granheat/core/types.hpp"
@@ -29,33 +37,40 @@ struct TangentialSpring {
 
   struct Result {
     Vec3 force;            // on j
-    Real dissipated = 0;   // energy removed by the Coulomb rescale this step
+    Real dissipated = 0;   // sliding work + stiffness-change loss this step (see above)
     bool sliding = false;
   };
 
   // disp: stored displacement (updated); vt: tangential relative velocity of
   // j's contact point w.r.t. i's; fn: normal force magnitude.
   [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij,
-                              Real step) const {
+                              Real step, Real a_prev) const {
     rotate_into_plane(disp, n);
-    disp += vt * step;
     const Real kt = youngs_modulus * a;
+    // Energy the spring loses (or gains) by the change of stiffness alone.
+    const Real stiffness_loss = 0.5 * youngs_modulus * (a_prev - a) * disp.squaredNorm();
+    const Real stored_before = 0.5 * kt * disp.squaredNorm();
+    disp += vt * step;
     Result r;
     r.force = -kt * disp;
     if (damping_ratio > 0.0) r.force -= 2.0 * damping_ratio * std::sqrt(m_ij * kt) * vt;
     const Real limit = friction * fn;
     const Real f2 = r.force.squaredNorm();
+    r.dissipated = stiffness_loss;
     if (f2 > limit * limit) {
-      const Real spring_before = disp.squaredNorm();
       const Real fmag = std::sqrt(f2);
       r.force *= limit / fmag;
       // Spring consistent with the capped force (no energy created).
-      disp = -r.force / kt;
-      r.dissipated = 0.5 * kt * (spring_before - disp.squaredNorm());
-      if (r.dissipated < 0.0) r.dissipated = 0.0;  // damping part only: spring did not grow
+      disp = kt > 0.0 ? Vec3(-r.force / kt) : Vec3::Zero();
+      r.dissipated += stored_before - r.force.dot(vt) * step - 0.5 * kt * disp.squaredNorm();
       r.sliding = true;
     }
     return r;
+  }
+  // Same stiffness before and after (a contact of constant size).
+  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij,
+                              Real step) const {
+    return update(disp, n, vt, a, fn, m_ij, step, a);
   }
   [[nodiscard]] Real elastic_energy(const Vec3& disp, Real a) const {
     return 0.5 * youngs_modulus * a * disp.squaredNorm();

@@ -42,6 +42,8 @@ struct NoObserver {
 
 struct ContactPassTotals {
   Real virial_yy = 0.0;     // sum_c F_y r_y (V sigma_yy of the contacts)
+  Real virial_xy = 0.0;     // sum_c F_x r_y (V sigma_xy of the contacts)
+  Real dissipated = 0.0;    // energy dissipated at all contacts in this step
   Real virial_trace = 0.0;  // sum_c F . r_c (3 V p of the contacts)
   Index contacts = 0;
 };
@@ -85,7 +87,9 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     const Real fel = model.normal.elastic_force(a, overlap);
     const Real fn = model.normal.force(a, overlap, mij, vn);
     Real dissipated = (fel - fn) * vn * dt;  // damping power (fn - fel = -eta vn unless clamped)
-    const auto tang = model.tangential.update(table.tangential_displacement[c], n, vt, a, fn, mij, dt);
+    const Real a_prev = table.contact_radius[c];
+    table.contact_radius[c] = a;
+    const auto tang = model.tangential.update(table.tangential_displacement[c], n, vt, a, fn, mij, dt, a_prev);
     dissipated += tang.dissipated;
     if (model.tangential.damping_ratio > 0.0 && !tang.sliding)  // viscous part -eta_t vt of Ft
       dissipated -= (tang.force + model.tangential.youngs_modulus * a * table.tangential_displacement[c]).dot(vt) * dt;
@@ -106,14 +110,14 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
       const Real w_n = w.dot(n);
       const Real kr = contact::rotational_stiffness(model.normal.youngs_modulus, a);
       if constexpr (Rolling) {
-        const auto roll = model.rolling.update(table.rolling_angle[c], n, w - w_n * n, a, fn, dt);
+        const auto roll = model.rolling.update(table.rolling_angle[c], n, w - w_n * n, a, fn, dt, a_prev);
         p.torque[j] += roll.moment;
         p.torque[i] -= roll.moment;
         dissipated += roll.dissipated;
         elastic += 0.5 * kr * table.rolling_angle[c].squaredNorm();
       }
       if constexpr (Twisting) {
-        const auto tw = model.twist.update(table.twist_angle[c], w_n, a, fn, dt);
+        const auto tw = model.twist.update(table.twist_angle[c], w_n, a, fn, dt, a_prev);
         p.torque[j] += tw.moment * n;
         p.torque[i] -= tw.moment * n;
         dissipated += tw.dissipated;
@@ -121,6 +125,8 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
       }
     }
     totals.virial_yy += f.y() * img.branch.y();
+    totals.virial_xy += f.x() * img.branch.y();
+    totals.dissipated += dissipated;
     totals.virial_trace += fn * dist;  // Ft is normal to r_c
     ++totals.contacts;
     if constexpr (!std::is_same_v<Observer, NoObserver>) {

@@ -7,6 +7,11 @@
 // Doubles are stored as IEEE F64LE, integers as signed 64-bit little-endian,
 // strings as variable-length UTF-8 (h5py reads them as str). Arrays are
 // row-major (C order), as h5py/numpy expect.
+//
+// Reading treats the file as untrusted input: a corrupt file gives IoError,
+// not a crash or an unbounded allocation (fuzzed by fuzz/fuzz_hdf5_reader).
+// External links, external raw storage and virtual datasets are not followed
+// (the external link class is unregistered process-wide on first use).
 #include <concepts>
 #include <cstdint>
 #include <span>

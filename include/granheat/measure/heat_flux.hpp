@@ -29,6 +29,7 @@ struct ThermalMeasurement {
   bool tensor = false;            // three independent gradients: k_direct is defined
   Mat3 k_direct = Mat3::Zero(), k_direct_cond = Mat3::Zero();
   ShearPlanePrincipal principal_k_direct;  // of the symmetric part of k_direct
+  std::vector<Real> profile;  // mean temperature (field 0) in output.profile_bins bins along y (NaN: empty bin)
 };
 
 // Fluxes of every field over the network of the last contact pass.

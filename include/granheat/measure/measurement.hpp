@@ -31,6 +31,7 @@ struct Measurement {
   Mat3 k_sum = Mat3::Zero();
   ShearPlanePrincipal principal_sigma, principal_sigma_n, principal_k;
   ThermalMeasurement thermal;  // fields == 0 when the thermal model is off
+  Real external_work = 0, heat_generated = 0;  // cumulative energy budget (Simulation)
 };
 
 constexpr Index kRattlerContacts = 2;

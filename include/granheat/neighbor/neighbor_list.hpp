@@ -30,8 +30,11 @@ class NeighborList {
   // radius in some direction (nearest images would not be unique).
   void build(const Particles& particles, const LeesEdwardsCell& cell);
   // total_shear_displacement: the unwrapped integral of gamma_dot Ly dt.
+  // growth: the largest increase of a diameter since the build (thermal
+  // expansion; max_growth() measures it).
   [[nodiscard]] bool needs_rebuild(const Particles& particles, const LeesEdwardsCell& cell,
-                                   Real total_shear_displacement) const;
+                                   Real total_shear_displacement, Real growth = 0.0) const;
+  [[nodiscard]] Real max_growth(const Particles& particles) const;
   // Records the shear displacement at build time (call right after build).
   void set_reference_shear(Real total_shear_displacement) { shear_at_build_ = total_shear_displacement; }
 
@@ -48,6 +51,7 @@ class NeighborList {
   Real skin_ = 0.3;
   std::vector<Index> first_, second_;  // sorted by (first, second), first < second
   std::vector<Vec3> position_at_build_;
+  std::vector<Real> diameter_at_build_;
   Vec3 length_at_build_ = Vec3::Ones();
   Real shear_at_build_ = 0.0;
   long builds_ = 0;

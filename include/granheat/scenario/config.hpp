@@ -24,6 +24,7 @@ struct MaterialConfig {
   double rolling_limit = 1.0;                  // |Gamma_r| <= rolling_limit * a * Fn
   double twisting_limit = 8.0 / 15.0;          // |Gamma_t| <= twisting_limit * mu * a * Fn
   double tangential_damping = 0.0;             // damping ratio of the tangential spring (default off)
+  double thermal_expansion = 0.0;              // alpha: d_i = d0_i (1 + alpha (T_i - T_initial)), mass kept
 };
 
 struct GrainsConfig {
@@ -40,6 +41,7 @@ struct LoadingConfig {
   std::optional<double> inertial_number;  // I = gamma_dot sqrt(m / (d sigma_yy))
   std::optional<double> shear_rate;       // gamma_dot
   double strain = 6.0;                    // total shear strain after preparation
+  double duration = 0.0;                  // static runs (shear_rate = 0): time after preparation
 };
 
 struct CellConfig {
@@ -78,12 +80,29 @@ struct ThermalConfig {
   double ambient_coefficient = 0.0;  // heat-transfer coefficient to ambient, per unit grain surface
 };
 
+// Heating scenarios (PHYSICS.md 6); slabs are given as fractions of Ly.
+struct HeatingConfig {
+  bool shear_heating = false;  // each contact's dissipated energy heats its two grains, half each
+  // Initial hot slab: grains with y / Ly in [from, to) start at hot_slab_temperature.
+  double hot_slab_from = 0.0, hot_slab_to = 0.0, hot_slab_temperature = 0.0;
+  // Two-slab measurement: slab_power injected into the source slab and
+  // removed from the sink slab (shared by grain volume).
+  double source_slab_from = 0.0, source_slab_to = 0.0;
+  double sink_slab_from = 0.0, sink_slab_to = 0.0;
+  double slab_power = 0.0;
+  // Ambient cycling: T_amb(t) = thermal.ambient_temperature + amplitude sin(2 pi t / period).
+  double ambient_cycle_amplitude = 0.0, ambient_cycle_period = 0.0;
+};
+
 struct OutputConfig {
   std::string file = "granheat.h5";
   double every_strain = 0.02;          // timeseries interval
   double snapshot_every_strain = 0.1;  // snapshot interval (0: none)
   double progress_every_seconds = 2.0; // progress line interval on a terminal
   double checkpoint_every_strain = 1.0;  // checkpoint interval (0: only on a clean stop)
+  double every_time = 0.0;           // static runs: timeseries interval (0: duration / 100)
+  double snapshot_every_time = 0.0;  // static runs: snapshot interval (0: none)
+  std::int64_t profile_bins = 0;     // mean temperature profile along y in this many bins (0: off)
 };
 
 struct Config {
@@ -94,6 +113,7 @@ struct Config {
   PreparationConfig preparation;
   NumericsConfig numerics;
   ThermalConfig thermal;
+  HeatingConfig heating;
   OutputConfig output;
 };
 

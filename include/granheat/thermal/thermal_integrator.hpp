@@ -5,11 +5,16 @@
 //             refused if unstable);
 //   cvode     SUNDIALS CVODE, BDF + Newton with the KLU sparse direct solver
 //             on the exact Jacobian -C^-1 (L + h) (the conductance Laplacian);
-//   steady    the steady field of the network itself: implicit Euler with an
-//             effectively infinite step, (C/tau + L) theta = C theta_old/tau + b,
-//             refined to convergence with one sparse LDLT factorisation. It
-//             conserves each connected cluster's heat exactly (the constant
-//             modes stay where they were) and ignores advection.
+//   steady    the steady field of the network itself, (L + h) theta = b,
+//             solved exactly with one sparse LDLT factorisation: each
+//             cluster of free grains that touches no fixed grain and no
+//             ambient (the whole packing, rattlers, isolated pairs) is
+//             pinned at one grain and then shifted so that it keeps its heat
+//             sum C_i theta_i plus the power injected over dt (a cluster with
+//             a net source has no steady state: its mean rises by S dt / sum C
+//             and its fluctuation is the uniformly heated steady one). The
+//             capacities enter only through that shift, so stiff networks
+//             are no harder; advection is ignored.
 // Advection by the peculiar velocities enters as the constant rate -G . v'_i
 // over the call.
 #include <memory>

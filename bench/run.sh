@@ -1,0 +1,284 @@
+#!/usr/bin/env bash
+# granheat vs the peer DEM codes (LAMMPS, LIGGGHTS) on the common problem of
+# /work/shared/bench/peers/README.md, side by side, in one command:
+#
+#   bench/run.sh [--install-peers] [--quick] [--reps R] [--steps N] [options]
+#
+# 1. builds granheat_bench (Release) in $BUILD_DIR (default build-bench) if needed;
+# 2. --install-peers: apt-get install -y liggghts lammps (needs root);
+# 3. copies the peers' folder (read-only) to a scratch dir and makes the
+#    common packing there if it is missing, as the peers' run_all.sh does;
+# 4. runs, R times each (min reported): granheat variants hertz, hertz_heat,
+#    full_model, sheared, sheared_heat at 1 and 2 threads; LAMMPS classic
+#    static, rolltwist static, classic shear and LIGGGHTS heat off / on at 1
+#    and 2 MPI ranks (1 thread per rank); the granheat scaling table
+#    (1e3, 1e4, 1e5 grains, 1 and 2 threads);
+# 5. prints the table, the ratios granheat / peer and the heat overheads, and
+#    writes bench/results/peers.csv (min per configuration), peers_raw.csv
+#    (every run), peers.md (the printed report) and the machine load.
+# See docs/bench.md. Peer code is never copied into the work tree.
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD_DIR=${BUILD_DIR:-$ROOT/build-bench}
+PEERS_SRC=${PEERS_SRC:-/work/shared/bench/peers}
+PEERS_WORK=${PEERS_WORK:-${TMPDIR:-/tmp}/granheat_bench_peers}
+RESULTS=${RESULTS:-$ROOT/bench/results}
+PYTHON=/usr/bin/python3
+
+REPS=3
+NSTEPS=5000         # timed steps, granheat and peers (the peers' decks add 500 warm-up steps)
+WARMUP=500
+QUICK=0
+INSTALL=0
+RUN_PEERS=1
+RUN_GRANHEAT=1
+RUN_SCALING=1
+THREADS="1 2"
+VARIANTS="hertz hertz_heat full_model sheared sheared_heat"
+SCALING_VARIANT=hertz_heat
+SCALING_GRAINS="1000 10000 100000"
+
+usage() {
+  sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+  cat <<EOF
+
+options:
+  --install-peers     apt-get install -y liggghts lammps first (as root)
+  --quick             smoke run: 1 rep, 300 timed steps (100 warm-up for granheat), small scaling steps;
+                      writes bench/results/peers_quick.* instead of peers.*
+  --reps R            repetitions of every configuration (default $REPS; the min is reported)
+  --steps N           timed steps of the 5000-grain runs (default $NSTEPS)
+  --threads "1 2"     thread / rank counts (default "$THREADS")
+  --variants "..."    granheat variants (default "$VARIANTS")
+  --scaling-variant V granheat variant of the scaling table (default $SCALING_VARIANT)
+  --no-peers | --no-granheat | --no-scaling   skip a part
+environment: BUILD_DIR ($BUILD_DIR), PEERS_SRC ($PEERS_SRC), MPI_BIND (core, as the peers; or none),
+             PEERS_WORK ($PEERS_WORK, scratch copy of the peers), RESULTS ($RESULTS)
+EOF
+}
+
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --install-peers) INSTALL=1 ;;
+    --quick) QUICK=1 ;;
+    --reps) REPS=$2; shift ;;
+    --steps) NSTEPS=$2; shift ;;
+    --threads) THREADS=$2; shift ;;
+    --variants) VARIANTS=$2; shift ;;
+    --scaling-variant) SCALING_VARIANT=$2; shift ;;
+    --no-peers) RUN_PEERS=0 ;;
+    --no-granheat) RUN_GRANHEAT=0 ;;
+    --no-scaling) RUN_SCALING=0 ;;
+    -h|--help) usage; exit 0 ;;
+    *) echo "run.sh: unknown option '$1' (--help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+TAG=peers
+if [[ $QUICK -eq 1 ]]; then
+  REPS=1; NSTEPS=300; WARMUP=100; TAG=peers_quick
+fi
+# Timed / warm-up steps of the scaling sizes (1e5 grains: keep it short).
+scaling_steps() {
+  if [[ $QUICK -eq 1 ]]; then
+    case $1 in 1000) echo "500 100" ;; 10000) echo "100 50" ;; *) echo "20 10" ;; esac
+  else
+    case $1 in 1000) echo "5000 500" ;; 10000) echo "1000 500" ;; *) echo "300 100" ;; esac
+  fi
+}
+
+log() { printf '[run.sh %(%H:%M:%S)T] %s\n' -1 "$*" >&2; }
+mkdir -p "$RESULTS"
+RAW=$RESULTS/${TAG}_raw.csv
+ENV_FILE=$RESULTS/${TAG}_env.txt
+LOGDIR=$RESULTS/logs_${TAG}
+mkdir -p "$LOGDIR"
+
+# ------------------------------------------------------------------ build
+BENCH=$BUILD_DIR/granheat_bench
+build() {
+  if [[ ! -f $BUILD_DIR/CMakeCache.txt ]]; then
+    log "configuring $BUILD_DIR (Release)"
+    cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  fi
+  log "building granheat_bench (Release) in $BUILD_DIR"
+  if ! cmake --build "$BUILD_DIR" --target granheat_bench -j "$(nproc)" >"$LOGDIR/build.log" 2>&1; then
+    if [[ -x $BENCH ]]; then
+      log "WARNING: the build failed (see $LOGDIR/build.log; someone mid-edit?); using the existing $BENCH"
+    else
+      log "ERROR: the build failed, see $LOGDIR/build.log"; tail -20 "$LOGDIR/build.log" >&2; exit 1
+    fi
+  fi
+}
+if [[ $RUN_GRANHEAT -eq 1 || $RUN_SCALING -eq 1 ]]; then build; fi
+
+# ------------------------------------------------------------------ peers
+if [[ $INSTALL -eq 1 ]]; then
+  if [[ $(id -u) -ne 0 ]]; then echo "run.sh: --install-peers needs root (apt-get)" >&2; exit 2; fi
+  log "installing the peers: apt-get install -y liggghts lammps"
+  if ! DEBIAN_FRONTEND=noninteractive apt-get install -y liggghts lammps >"$LOGDIR/apt.log" 2>&1; then
+    DEBIAN_FRONTEND=noninteractive apt-get update >>"$LOGDIR/apt.log" 2>&1
+    DEBIAN_FRONTEND=noninteractive apt-get install -y liggghts lammps >>"$LOGDIR/apt.log" 2>&1
+  fi
+fi
+MPI="mpirun --allow-run-as-root --bind-to ${MPI_BIND:-core}"   # as the peers' run_all.sh
+HAVE_LMP=0; HAVE_LIG=0
+command -v mpirun >/dev/null && command -v lmp >/dev/null && HAVE_LMP=1
+command -v mpirun >/dev/null && command -v liggghts >/dev/null && HAVE_LIG=1
+if [[ $RUN_PEERS -eq 1 && $HAVE_LMP -eq 0 ]]; then log "WARNING: lmp/mpirun not found: LAMMPS rows skipped (--install-peers)"; fi
+if [[ $RUN_PEERS -eq 1 && $HAVE_LIG -eq 0 ]]; then log "WARNING: liggghts/mpirun not found: LIGGGHTS rows skipped (--install-peers)"; fi
+
+# Scratch copy of the peers' folder (it may be read-only, and run_all.sh writes into it).
+if [[ ! -d $PEERS_WORK/common ]]; then
+  log "copying $PEERS_SRC to $PEERS_WORK"
+  mkdir -p "$PEERS_WORK"
+  cp -r "$PEERS_SRC"/. "$PEERS_WORK"/
+  chmod -R u+w "$PEERS_WORK"
+fi
+DATA=$PEERS_WORK/common/packed.data
+if [[ ! -f $DATA ]]; then
+  if [[ $HAVE_LMP -eq 0 ]]; then echo "run.sh: no $DATA and no LAMMPS to make it (--install-peers)" >&2; exit 1; fi
+  log "making the common packing (as the peers' run_all.sh: gen_dilute.py + LAMMPS compression, ~minutes)"
+  (cd "$PEERS_WORK/common" && $PYTHON gen_dilute.py 5000 0.25 dilute.data &&
+   $MPI -np 2 lmp -in make_packing.lmp -var phi 0.62 -log make_packing.log -screen none &&
+   grep -v "xy xz yz" packed.data > packed_ortho.data)
+fi
+
+# ------------------------------------------------------------------ environment
+{
+  echo "date: $(date -Iseconds)"
+  echo "host: $(hostname)  cores: $(nproc)  cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
+  echo "granheat: $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo '?') (+ uncommitted work tree), $BENCH"
+  command -v lmp >/dev/null && echo "lammps: $(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo '?')"
+  command -v liggghts >/dev/null && echo "liggghts: $(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo '?')"
+  echo "reps $REPS, timed steps $NSTEPS, threads/ranks: $THREADS"
+  echo "uptime at start: $(uptime)"
+} >"$ENV_FILE"
+cat "$ENV_FILE" >&2
+
+CORES=$(nproc)
+echo "code,variant,parallelism,threads,grains,steps,rep,wall_s,us_per_grain_step,cpu_us_per_grain_step,cpu_share,Z,contacts,heap_bytes_per_grain,rss_bytes_per_grain,load1,date,machine_cores,scaling" >"$RAW"
+load1() { cut -d' ' -f1 /proc/loadavg; }
+
+# One granheat run; appends a raw row. args: variant threads grains steps warmup rep scaling [data]
+# (grains other than 5000 with the common packing: replicated by granheat_bench -g)
+run_granheat() {
+  local v=$1 t=$2 g=$3 n=$4 w=$5 rep=$6 scaling=$7 data=${8:-$DATA}
+  local l0; l0=$(load1)
+  local logf=$LOGDIR/granheat_${v}_g${g}_t${t}_r${rep}.log
+  local grains_opt=()
+  [[ $data == "$DATA" && $g -ne 5000 ]] && grains_opt=(-g "$g")
+  if ! "$BENCH" -v "$v" -t "$t" -n "$n" -w "$w" -d "$data" "${grains_opt[@]}" --timers >"$logf.out" 2>"$logf"; then
+    log "granheat $v t=$t g=$g FAILED (see $logf)"; return 0
+  fi
+  local line; line=$(grep '^BENCH ' "$logf.out")
+  $PYTHON - "$line" "$rep" "$l0" "$CORES" "$scaling" >>"$RAW" <<'EOF'
+import sys, datetime
+kv = dict(x.split("=", 1) for x in sys.argv[1].split()[1:])
+rep, load, cores, scaling = sys.argv[2:6]
+share = float(kv["cpu_s"]) / max(1e-12, float(kv["wall_s"]))
+print(",".join([kv["code"], kv["variant"], "omp_threads", kv["threads"], kv["grains"], kv["steps"], rep,
+                kv["wall_s"], kv["us_per_grain_step"], kv["cpu_us_per_grain_step"], "%.3f" % share, kv["Z"], kv["contacts"], kv["heap_bytes_per_grain"],
+                kv["rss_bytes_per_grain"], load, datetime.datetime.now().isoformat(timespec="seconds"), cores,
+                scaling]))
+EOF
+  log "granheat $v threads=$t grains=$g rep $rep: $(grep -o ' us_per_grain_step=[^ ]*' "$logf.out" | tr -d ' ') (load $l0)"
+}
+
+# One peer run. args: code variant np rep
+run_peer() {
+  local code=$1 v=$2 np=$3 rep=$4
+  local l0; l0=$(load1)
+  local logf=$LOGDIR/${code}_${v}_np${np}_r${rep}.log
+  rm -f "$logf" "$logf.cpu"
+  # cpu_of: runs the command, writes "children CPU seconds, wall seconds" to $logf.cpu.
+  local cpu_of=($PYTHON -c 'import resource, subprocess, sys, time
+t = time.time(); rc = subprocess.call(sys.argv[2:]); w = time.time() - t
+r = resource.getrusage(resource.RUSAGE_CHILDREN)
+open(sys.argv[1], "w").write("%f %f\n" % (r.ru_utime + r.ru_stime, w)); sys.exit(rc)' "$logf.cpu")
+  if [[ $code == lammps ]]; then
+    local model=${v%_*} mode=${v#*_}
+    (cd "$PEERS_WORK/lammps" && OMP_NUM_THREADS=1 "${cpu_of[@]}" $MPI -np "$np" lmp -in bench.lmp -var model "$model" \
+       -var mode "$mode" -var nsteps "$NSTEPS" -log "$logf" -screen none) >/dev/null 2>&1 || true
+  else
+    local cond=${v##*cond}
+    (cd "$PEERS_WORK/liggghts" && OMP_NUM_THREADS=1 "${cpu_of[@]}" $MPI -np "$np" liggghts -in bench.lig -var cond "$cond" \
+       -var nsteps "$NSTEPS" -log "$logf" -screen none) >/dev/null 2>&1 || true
+  fi
+  local wall z cpuuse
+  wall=$(grep "Loop time of" "$logf" 2>/dev/null | tail -1 | awk '{print $4}' || true)
+  z=$(grep "^BENCH_Z_END" "$logf" 2>/dev/null | tail -1 | awk '{print $2}' || true)
+  # LAMMPS prints the CPU share of the loop ("92.5% CPU use with 1 MPI tasks"); LIGGGHTS does not:
+  # there the share is that of the whole process tree (children CPU / (wall x ranks)).
+  cpuuse=$(grep "% CPU use with" "$logf" 2>/dev/null | tail -1 | awk '{print $1}' | tr -d '%' || true)
+  if [[ -z $wall ]]; then log "$code $v np=$np FAILED (see $logf)"; return 0; fi
+  $PYTHON - "$code" "$v" "$np" "$NSTEPS" "$rep" "$wall" "${z:-nan}" "$l0" "$CORES" "${cpuuse:-}" "$logf.cpu" >>"$RAW" <<'EOF'
+import sys, datetime
+code, v, np_, n, rep, wall, z, load, cores, cpuuse, cpufile = sys.argv[1:12]
+grains = 5000
+us = 1e6 * float(wall) / (int(n) * grains)
+if cpuuse:
+    share = float(cpuuse) / 100.0
+else:
+    try:
+        c, w = map(float, open(cpufile).read().split())
+        share = min(1.0, c / (w * int(np_)))
+    except (OSError, ValueError):
+        share = float("nan")
+contacts = "" if z == "nan" else "%d" % round(grains * float(z) / 2)
+z = "nan" if z == "nan" else "%.4f" % float(z)
+print(",".join([code, v, "mpi_ranks", np_, str(grains), n, rep, wall, "%.6f" % us, "%.6f" % (us * share),
+                "%.3f" % share, z, contacts, "", "", load, datetime.datetime.now().isoformat(timespec="seconds"),
+                cores, "0"]))
+EOF
+  log "$code $v ranks=$np rep $rep: $(awk -v w="$wall" -v n="$NSTEPS" 'BEGIN{printf "us_per_grain_step=%.4f", 1e6*w/(n*5000)}') (load $l0)"
+}
+
+# Generated 1000-grain packing for the scaling table (granheat's preparation), cached.
+SMALL_DATA=$PEERS_WORK/common/granheat_1000.data
+if [[ $RUN_SCALING -eq 1 && ! -f $SMALL_DATA ]]; then
+  log "generating the 1000-grain packing with granheat's preparation -> $SMALL_DATA"
+  "$BENCH" -v hertz -g 1000 -n 0 -w 0 -d "$DATA" --save-packing "$SMALL_DATA" >/dev/null 2>"$LOGDIR/generate_1000.log"
+fi
+
+# ------------------------------------------------------------------ runs
+# Repetitions are the outer loop so that a burst of load from the other users
+# of the machine hits every code alike.
+for rep in $(seq 1 "$REPS"); do
+  log "==== repetition $rep of $REPS"
+  if [[ $RUN_GRANHEAT -eq 1 ]]; then
+    for t in $THREADS; do
+      for v in $VARIANTS; do run_granheat "$v" "$t" 5000 "$NSTEPS" "$WARMUP" "$rep" 0; done
+    done
+  fi
+  if [[ $RUN_PEERS -eq 1 ]]; then
+    for np in $THREADS; do
+      if [[ $HAVE_LMP -eq 1 ]]; then
+        for v in classic_static rolltwist_static classic_shear; do run_peer lammps "$v" "$np" "$rep"; done
+      fi
+      if [[ $HAVE_LIG -eq 1 ]]; then
+        for v in hertz_history_cond0 hertz_history_cond1; do run_peer liggghts "$v" "$np" "$rep"; done
+      fi
+    done
+  fi
+  if [[ $RUN_SCALING -eq 1 ]]; then
+    for g in $SCALING_GRAINS; do
+      read -r n w <<<"$(scaling_steps "$g")"
+      for t in $THREADS; do
+        if [[ $g -eq 1000 ]]; then
+          run_granheat "$SCALING_VARIANT" "$t" 1000 "$n" "$w" "$rep" 1 "$SMALL_DATA"
+        else
+          # multiples of 5000 grains: periodic copies of the common packing (2x1x1, 5x2x2)
+          run_granheat "$SCALING_VARIANT" "$t" "$g" "$n" "$w" "$rep" 1
+        fi
+      done
+    done
+  fi
+done
+echo "uptime at end: $(uptime)" >>"$ENV_FILE"
+
+# ------------------------------------------------------------------ report
+$PYTHON "$ROOT/bench/summarize.py" "$RAW" "$RESULTS/${TAG}.csv" "$ENV_FILE" "$REPS" | tee "$RESULTS/${TAG}.md"
+log "wrote $RESULTS/${TAG}.csv, ${TAG}_raw.csv, ${TAG}.md, ${TAG}_env.txt, logs in $LOGDIR"

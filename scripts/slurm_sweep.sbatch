@@ -1,0 +1,24 @@
+#!/bin/bash
+# Run a granheat sweep as a Slurm job array: one array task per shard, each
+# running its share of the sweep's runs on the cores it was given.
+#
+#   sbatch --array=0-15 scripts/slurm_sweep.sbatch validation/mu_series.toml
+#
+# Resubmitting the same command continues the sweep (--resume): complete runs
+# are skipped, killed or timed-out runs continue from their checkpoints.
+# After all tasks finish, rebuild the summary over every shard's outputs:
+#   build/granheat batch validation/mu_series.toml --summary-only
+#SBATCH --job-name=granheat-sweep
+#SBATCH --cpus-per-task=2
+#SBATCH --time=24:00:00
+#SBATCH --signal=TERM@120          # SIGTERM 2 min before the limit: runs checkpoint and stop cleanly
+#SBATCH --output=granheat-%A_%a.out
+set -euo pipefail
+SWEEP="${1:?usage: sbatch --array=0-N scripts/slurm_sweep.sbatch SWEEP.toml}"
+GRANHEAT="${GRANHEAT:-$(dirname "$0")/../build/granheat}"
+TASKS="${SLURM_ARRAY_TASK_COUNT:-1}"
+TASK="${SLURM_ARRAY_TASK_ID:-0}"
+# Array ids may not start at 0 (--array=1-16): shard by position in the array.
+TASK=$(( TASK - ${SLURM_ARRAY_TASK_MIN:-0} ))
+export OMP_NUM_THREADS=1  # one thread per run; --jobs runs side by side
+exec "$GRANHEAT" batch "$SWEEP" --shard "$TASK/$TASKS" --jobs "${SLURM_CPUS_PER_TASK:-1}" --resume

@@ -1,0 +1,340 @@
+#include "granheat/app/batch.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <limits>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <ostream>
+#include <thread>
+
+#include "granheat/app/checkpoint.hpp"
+#include "granheat/app/run.hpp"
+#include "granheat/core/error.hpp"
+#include "granheat/io/hdf5_file.hpp"
+#include "granheat/measure/steady_state.hpp"
+
+extern char** environ;
+
+namespace granheat {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string self_executable() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw IoError("cannot find the granheat executable (/proc/self/exe): " + ec.message());
+  return p.string();
+}
+
+std::string log_path(const SweepRun& run) { return fs::path(run.config.output.file).replace_extension(".log").string(); }
+
+// Last "granheat: ..." line of a run's log: its error message.
+std::string error_from_log(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, error;
+  while (std::getline(in, line))
+    if (line.rfind("granheat: ", 0) == 0) error = line.substr(10);
+  return error.empty() ? "no error message (see " + path + ")" : error;
+}
+
+pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0].c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) throw IoError("cannot start '" + args[0] + "': " + std::strerror(rc));
+  return pid;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (const char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+// One column of a time series: "sigma_xy", "q_cond_f1_z", "Z", ...
+struct Series {
+  std::string name;
+  std::vector<double> values;
+};
+
+std::vector<Series> split_components(const std::string& name, const std::vector<double>& data,
+                                     const std::vector<std::uint64_t>& shape) {
+  static const char* axes = "xyz";
+  std::vector<Series> out;
+  if (shape.empty()) return out;
+  const std::size_t rows = shape[0];
+  std::size_t width = 1;
+  for (std::size_t k = 1; k < shape.size(); ++k) width *= shape[k];
+  auto column = [&](std::size_t c) {
+    std::vector<double> v(rows);
+    for (std::size_t r = 0; r < rows; ++r) v[r] = data[r * width + c];
+    return v;
+  };
+  if (shape.size() == 1) {
+    out.push_back({name, column(0)});
+  } else if (shape.size() == 3 && shape[1] == 3 && shape[2] == 3 && name.rfind("q_", 0) != 0) {
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        out.push_back({name + "_" + axes[a] + axes[b], column(static_cast<std::size_t>(3 * a + b))});
+  } else if (shape.size() == 3 && shape[2] == 3) {  // fields x components
+    for (std::size_t f = 0; f < shape[1]; ++f)
+      for (int c = 0; c < 3; ++c)
+        out.push_back({name + "_f" + std::to_string(f) + "_" + axes[c], column(3 * f + static_cast<std::size_t>(c))});
+  } else if (shape.size() == 2) {
+    for (std::size_t f = 0; f < shape[1]; ++f) out.push_back({name + "_f" + std::to_string(f), column(f)});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::pair<int, int> parse_shard(const std::string& text) {
+  int i = -1, n = -1;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%d/%d%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n)
+    throw ConfigError("--shard", "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/"
+                                 "$SLURM_ARRAY_TASK_COUNT), got '" + text + "'");
+  return {i, n};
+}
+
+std::string run_status(const std::string& output) {
+  if (!fs::exists(output)) return "missing";
+  try {
+    const io::Hdf5File f = io::Hdf5File::open_read(output);
+    return f.read_attribute_string("/", "status");
+  } catch (const Error&) {
+    return "unreadable";
+  }
+}
+
+BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log) {
+  if (options.jobs < 1) throw ConfigError("--jobs", "must be at least 1");
+  fs::create_directories(sweep.output_dir);
+  const std::string exe = options.executable.empty() ? self_executable() : options.executable;
+  BatchReport report;
+
+  // What to do with each run of this shard.
+  struct Task {
+    const SweepRun* run;
+    std::vector<std::string> args;
+  };
+  std::deque<Task> queue;
+  std::vector<std::string> existing;
+  for (std::size_t r = 0; r < sweep.runs.size(); ++r) {
+    if (static_cast<int>(r % static_cast<std::size_t>(options.shard_count)) != options.shard_index) continue;
+    const SweepRun& run = sweep.runs[r];
+    const std::string out = run.config.output.file;
+    const std::string status = run_status(out);
+    const std::string checkpoint = checkpoint_path_for(out);
+    if (options.resume && status == "complete") {
+      ++report.skipped;
+      continue;
+    }
+    if (status != "missing" && !options.resume && !options.overwrite) existing.push_back(out);
+    Task t{&run, {}};
+    if (options.resume && fs::exists(checkpoint) && (status == "running" || status == "interrupted")) {
+      t.args = {exe, "run", "--restart", checkpoint};
+    } else {
+      t.args = {exe, "run", sweep.base, "-o", out};
+      for (const auto& o : run.overrides) t.args.insert(t.args.end(), {"--set", o});
+    }
+    queue.push_back(std::move(t));
+  }
+  if (!existing.empty())
+    throw ConfigError("output_dir", std::to_string(existing.size()) + " outputs exist already (e.g. '" +
+                                        existing.front() +
+                                        "'): pass --resume to continue the sweep or --overwrite to rerun them");
+
+  const std::size_t total = queue.size();
+  log << "batch " << sweep.path << ": " << sweep.runs.size() << " runs in the sweep, " << total
+      << " to run in shard " << options.shard_index << "/" << options.shard_count << " (" << report.skipped
+      << " complete, skipped), " << options.jobs << " at a time -> " << sweep.output_dir << "\n"
+      << std::flush;
+  const auto start = std::chrono::steady_clock::now();
+  std::map<pid_t, const SweepRun*> running;
+  std::size_t done = 0;
+  bool stopping = false;
+  while (!queue.empty() || !running.empty()) {
+    if (stop_requested() && !stopping) {
+      stopping = true;
+      log << "stop requested: letting the " << running.size() << " running runs checkpoint\n" << std::flush;
+      for (const auto& [pid, run] : running) ::kill(pid, SIGTERM);
+    }
+    while (!stopping && !queue.empty() && static_cast<int>(running.size()) < options.jobs) {
+      Task t = std::move(queue.front());
+      queue.pop_front();
+      const pid_t pid = spawn_logged(t.args, log_path(*t.run));
+      running.emplace(pid, t.run);
+      log << "  start " << t.run->name << (t.args[2] == "--restart" ? " (from its checkpoint)" : "") << "\n"
+          << std::flush;
+    }
+    if (stopping && queue.size() > 0) queue.clear();
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const SweepRun* run = it->second;
+    running.erase(it);
+    ++done;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::string what;
+    if (code == 0) {
+      ++report.complete;
+      what = "complete";
+    } else if (code == 128 + SIGTERM || code == 128 + SIGINT) {
+      ++report.interrupted;
+      what = "interrupted (resume with --resume)";
+    } else {
+      ++report.failed;
+      const std::string error = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                                    : error_from_log(log_path(*run));
+      report.failures.emplace_back(run->name, error);
+      what = "FAILED: " + error;
+    }
+    const double eta = done < total ? elapsed / static_cast<double>(done) * static_cast<double>(total - done) : 0.0;
+    char line[160];
+    std::snprintf(line, sizeof line, "  [%zu/%zu, %.0f s, eta %.0f s] ", done, total, elapsed, eta);
+    log << line << run->name << ": " << what << "\n" << std::flush;
+  }
+  log << "batch: " << report.complete << " complete, " << report.skipped << " skipped, " << report.failed
+      << " failed, " << report.interrupted << " interrupted\n";
+  for (const auto& [name, error] : report.failures) log << "  failed: " << name << ": " << error << "\n";
+  return report;
+}
+
+void write_batch_summary(const Sweep& sweep, std::ostream& log) {
+  struct Row {
+    std::string status;
+    std::size_t samples = 0;
+    std::map<std::string, SteadyStatistics> stats;
+  };
+  std::vector<Row> rows(sweep.runs.size());
+  std::vector<std::string> columns;  // quantity names in first-seen order
+  for (std::size_t r = 0; r < sweep.runs.size(); ++r) {
+    const SweepRun& run = sweep.runs[r];
+    Row& row = rows[r];
+    row.status = run_status(run.config.output.file);
+    if (row.status.rfind("failed", 0) == 0 || row.status == "missing" || row.status == "unreadable") continue;
+    try {
+      const io::Hdf5File f = io::Hdf5File::open_read(run.config.output.file);
+      const std::vector<double> strain = f.read_double("/timeseries/strain");
+      const double from = sweep.steady_from_strain >= 0 ? sweep.steady_from_strain : 0.5 * run.config.loading.strain;
+      std::vector<std::size_t> keep;
+      for (std::size_t k = 0; k < strain.size(); ++k)
+        if (strain[k] >= from) keep.push_back(k);
+      row.samples = keep.size();
+      for (const std::string& name : f.list_children("/timeseries")) {
+        std::vector<std::uint64_t> shape;
+        const std::vector<double> data = f.read_double("/timeseries/" + name, &shape);
+        for (Series& s : split_components(name, data, shape)) {
+          std::vector<double> window;
+          window.reserve(keep.size());
+          for (const std::size_t k : keep)
+            if (k < s.values.size()) window.push_back(s.values[k]);
+          if (std::find(columns.begin(), columns.end(), s.name) == columns.end()) columns.push_back(s.name);
+          row.stats[s.name] = steady_statistics(window);
+        }
+      }
+    } catch (const Error& e) {
+      row.status = std::string("unreadable: ") + e.what();
+    }
+  }
+
+  const fs::path dir(sweep.output_dir);
+  fs::create_directories(dir);
+  std::ofstream csv(dir / "summary.csv");
+  csv << "run,status";
+  for (const auto& k : sweep.swept_keys) csv << "," << k;
+  csv << ",steady_samples";
+  for (const auto& c : columns) csv << "," << c << "_mean," << c << "_stderr";
+  csv << "\n";
+  char num[64];
+  auto fmt = [&](double v) {
+    std::snprintf(num, sizeof num, "%.10g", v);
+    return std::string(num);
+  };
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    csv << csv_field(sweep.runs[r].name) << "," << csv_field(rows[r].status);
+    for (const auto& [key, value] : sweep.runs[r].parameters) csv << "," << csv_field(value);
+    csv << "," << rows[r].samples;
+    for (const auto& c : columns) {
+      const auto it = rows[r].stats.find(c);
+      if (it == rows[r].stats.end())
+        csv << ",,";
+      else
+        csv << "," << fmt(it->second.mean) << "," << fmt(it->second.stderr_mean);
+    }
+    csv << "\n";
+  }
+  csv.close();
+  if (!csv) throw IoError("cannot write '" + (dir / "summary.csv").string() + "'");
+
+  io::Hdf5File h5 = io::Hdf5File::create((dir / "summary.h5").string());
+  std::string names, statuses;
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    names += (r ? "\n" : "") + sweep.runs[r].name;
+    statuses += (r ? "\n" : "") + rows[r].status;
+  }
+  h5.set_attribute("/", "runs", names);
+  h5.set_attribute("/", "status", statuses);
+  h5.set_attribute("/", "sweep", sweep.path);
+  const auto n = static_cast<std::uint64_t>(rows.size());
+  for (std::size_t k = 0; k < sweep.swept_keys.size(); ++k) {
+    std::vector<double> v(rows.size());
+    std::string text;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      const std::string& s = sweep.runs[r].parameters[k].second;
+      v[r] = std::strtod(s.c_str(), nullptr);
+      text += (r ? "\n" : "") + s;
+    }
+    const std::string path = "/parameters/" + sweep.swept_keys[k];
+    h5.write_dataset(path, v, {n});
+    h5.set_attribute(path, "values_text", text);
+  }
+  std::vector<double> samples(rows.size());
+  for (std::size_t r = 0; r < rows.size(); ++r) samples[r] = static_cast<double>(rows[r].samples);
+  h5.write_dataset("/steady_samples", samples, {n});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& c : columns) {
+    std::vector<double> mean(rows.size(), nan), err(rows.size(), nan);
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      if (const auto it = rows[r].stats.find(c); it != rows[r].stats.end()) {
+        mean[r] = it->second.mean;
+        err[r] = it->second.stderr_mean;
+      }
+    h5.write_dataset("/mean/" + c, mean, {n});
+    h5.write_dataset("/stderr/" + c, err, {n});
+  }
+  h5.flush();
+  log << "summary: " << (dir / "summary.csv").string() << ", " << (dir / "summary.h5").string() << " ("
+      << rows.size() << " runs, " << columns.size() << " quantities)\n";
+}
+
+}  // namespace granheat

@@ -1,0 +1,474 @@
+// Thermal integrators on hand-made and random conductance networks
+// (PHYSICS.md 4): analytic relaxation of two grains, conservation of heat,
+// sources, fixed grains, ambient exchange, advection, the explicit stability
+// bound, and agreement of explicit, CVODE and steady at long times.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "granheat/core/error.hpp"
+#include "granheat/thermal/thermal_integrator.hpp"
+#include "thermal_support.hpp"
+
+namespace granheat {
+namespace {
+
+using thermal_test::add_contact;
+using thermal_test::heat_scale;
+using thermal_test::no_advection;
+using thermal_test::random_network;
+using thermal_test::random_unit;
+using thermal_test::steady_residual;
+
+// ------------------------------------------------------------- two grains
+//
+// Grains 1, 2 with capacities C1 != C2 joined by one contact of conductance
+// H, no gradient: the difference D = theta_1 - theta_2 obeys
+//   dD/dt = -H (1/C1 + 1/C2) D = -lambda D,
+// and C1 theta_1 + C2 theta_2 is conserved, so the steady state is the
+// capacity-weighted mean. Forward Euler with step h gives exactly
+// D_n = (1 - lambda h)^n D_0.
+struct TwoGrains {
+  static constexpr Real C1 = 1.0, C2 = 3.0, H = 0.5;
+  static constexpr Real lambda = H * (1.0 / C1 + 1.0 / C2);
+  static constexpr Real theta1 = 1.0, theta2 = -0.5;
+  static constexpr Real mean = (C1 * theta1 + C2 * theta2) / (C1 + C2);
+  ThermalState state{2, {Vec3::Zero()}};
+  ThermalNetwork net;
+  std::vector<Vec3> x{Vec3(0.1, 0.2, 0.3), Vec3(1.0, 0.2, 0.3)};
+  TwoGrains() {
+    state.capacity = {C1, C2};
+    state.theta = {theta1, theta2};
+    add_contact(net, 0, 1, H, x[1] - x[0]);
+  }
+  [[nodiscard]] Real difference() const { return state.theta[0] - state.theta[1]; }
+  [[nodiscard]] Real weighted_mean() const { return state.heat(0) / (C1 + C2); }
+  static Real exact_difference(Real t) { return (theta1 - theta2) * std::exp(-lambda * t); }
+};
+
+TEST(ThermalTwoGrains, StableStepIsTheGershgorinBound) {
+  TwoGrains g;
+  EXPECT_DOUBLE_EQ(explicit_stable_step(g.state, g.net), std::min(g.C1, g.C2) / g.H);
+  // Ambient exchange adds to the diagonal; fixed grains are not limited.
+  g.state.ambient_conductance = {0.5, 0.0};
+  EXPECT_DOUBLE_EQ(explicit_stable_step(g.state, g.net), std::min(g.C1 / (g.H + 0.5), g.C2 / g.H));
+  g.state.fixed = {1, 0};
+  EXPECT_DOUBLE_EQ(explicit_stable_step(g.state, g.net), g.C2 / g.H);
+  EXPECT_TRUE(std::isinf(explicit_stable_step(g.state, ThermalNetwork{})));
+}
+
+// Sub-cycled forward Euler is exactly (1 - lambda h)^n with h below the
+// bound, and conserves the weighted mean to round-off.
+TEST(ThermalTwoGrains, ExplicitSubCyclingIsForwardEulerBelowTheBound) {
+  TwoGrains g;
+  const Real stable = explicit_stable_step(g.state, g.net);
+  const Real dt = 2.5 * stable;  // must be sub-cycled
+  ExplicitThermalIntegrator explicit_integrator;
+  long total_substeps = 0;
+  for (int call = 1; call <= 20; ++call) {
+    explicit_integrator.advance(g.state, g.net, g.x, no_advection(), dt);
+    const long n = explicit_integrator.stats().max_substeps;
+    ASSERT_GE(n, 3);  // ceil(2.5): at least three sub-steps
+    const Real h = dt / static_cast<Real>(n);
+    ASSERT_LE(h, stable);
+    total_substeps += n;
+    const Real euler = (g.theta1 - g.theta2) * std::pow(1.0 - g.lambda * h, static_cast<Real>(total_substeps));
+    EXPECT_NEAR(g.difference(), euler, 1e-13 * (g.theta1 - g.theta2)) << "call " << call;
+    EXPECT_NEAR(g.weighted_mean(), g.mean, 1e-15);
+  }
+  EXPECT_EQ(explicit_integrator.stats().steps, total_substeps);
+  EXPECT_EQ(explicit_integrator.stats().calls, 20);
+  EXPECT_DOUBLE_EQ(explicit_integrator.stats().min_stable_step, stable);
+}
+
+// Against the analytic exponential: the error is first order in h,
+//   e^{-lambda t} - (1 - lambda h)^{t/h} ~ (lambda^2 h t / 2) e^{-lambda t},
+// and halves when h halves.
+TEST(ThermalTwoGrains, ExplicitConvergesToTheExponentialAtFirstOrder) {
+  const Real t_end = 2.0 / TwoGrains::lambda;
+  auto error_with_step = [&](Real h) {
+    TwoGrains g;
+    ExplicitThermalIntegrator explicit_integrator;
+    const long calls = std::lround(t_end / h);
+    for (long k = 0; k < calls; ++k) explicit_integrator.advance(g.state, g.net, g.x, no_advection(), h);
+    EXPECT_EQ(explicit_integrator.stats().max_substeps, 1);  // h far below the bound: no sub-cycling
+    return std::abs(g.difference() - TwoGrains::exact_difference(t_end));
+  };
+  const Real h = 0.02;
+  const Real e1 = error_with_step(h), e2 = error_with_step(h / 2);
+  const Real d0 = TwoGrains::theta1 - TwoGrains::theta2;
+  const Real first_order = 0.5 * TwoGrains::lambda * TwoGrains::lambda * h * t_end * std::exp(-2.0) * d0;
+  EXPECT_LT(e1, 1.2 * first_order);
+  EXPECT_GT(e1, 0.8 * first_order);
+  EXPECT_NEAR(e1 / e2, 2.0, 0.05);
+}
+
+TEST(ThermalTwoGrains, CvodeFollowsTheExponentialToItsTolerance) {
+  TwoGrains g;
+  CvodeThermalIntegrator cvode(1e-10, 1e-14);
+  const Real d0 = g.theta1 - g.theta2;
+  Real t = 0;
+  for (int call = 0; call < 40; ++call) {
+    cvode.advance(g.state, g.net, g.x, no_advection(), 0.5);
+    t += 0.5;
+    EXPECT_NEAR(g.difference(), TwoGrains::exact_difference(t), 1e-8 * d0) << "t = " << t;
+    EXPECT_NEAR(g.weighted_mean(), g.mean, 1e-12);
+  }
+  // One long call straight to the steady state.
+  TwoGrains h;
+  cvode.advance(h.state, h.net, h.x, no_advection(), 30.0 / g.lambda);
+  EXPECT_NEAR(h.state.theta[0], g.mean, 1e-9);
+  EXPECT_NEAR(h.state.theta[1], g.mean, 1e-9);
+  EXPECT_LT(cvode.stats().steps, 2000);
+}
+
+TEST(ThermalTwoGrains, SteadyIsTheCapacityWeightedMean) {
+  TwoGrains g;
+  SteadyThermalSolver steady;
+  steady.advance(g.state, g.net, g.x, no_advection(), 1.0);
+  EXPECT_NEAR(g.state.theta[0], g.mean, 1e-15);
+  EXPECT_NEAR(g.state.theta[1], g.mean, 1e-15);
+
+  // With a gradient the steady pair carries no heat: T_2 = T_1, i.e.
+  // theta_2 - theta_1 = -G . r, still with the weighted mean conserved.
+  TwoGrains k;
+  k.state.gradient[0] = Vec3(0.3, -0.2, 0.1);
+  steady.advance(k.state, k.net, k.x, no_advection(), 1.0);
+  const Real gr = k.state.gradient[0].dot(k.net.branch[0]);
+  EXPECT_NEAR(k.state.theta[1] - k.state.theta[0], -gr, 1e-15);
+  EXPECT_NEAR(k.weighted_mean(), g.mean, 1e-15);
+  EXPECT_NEAR(k.state.temperature(0, 0, k.x[0]), k.state.temperature(0, 1, k.x[1]), 1e-15);
+}
+
+// --------------------------------------------------------- random network
+
+struct RandomNetwork {
+  static constexpr std::size_t n = 40;
+  std::mt19937_64 rng{2024};
+  ThermalNetwork net = random_network(n, 80, rng);
+  ThermalState state;
+  std::vector<Vec3> x;
+  RandomNetwork() {
+    std::uniform_real_distribution<Real> u(0.0, 1.0);
+    state = ThermalState(n, {random_unit(rng), 0.5 * random_unit(rng), 2.0 * random_unit(rng)});
+    for (std::size_t i = 0; i < n; ++i) {
+      state.capacity[i] = 0.5 + 1.5 * u(rng);
+      x.emplace_back(u(rng), u(rng), u(rng));
+    }
+    for (Real& t : state.theta) t = 2.0 * u(rng) - 1.0;
+  }
+  [[nodiscard]] Real capacity() const {
+    Real c = 0;
+    for (Real ci : state.capacity) c += ci;
+    return c;
+  }
+};
+
+// 1/lambda_max <= min C_i / sum H <= 2/lambda_max for C^-1 L (Gershgorin and
+// the Rayleigh quotient): the bound is safe and not needlessly small.
+TEST(ThermalConservation, GershgorinBoundBracketsTheTrueStabilityLimit) {
+  RandomNetwork r;
+  Eigen::MatrixXd l = Eigen::MatrixXd::Zero(r.n, r.n);
+  for (std::size_t c = 0; c < r.net.size(); ++c) {
+    const Index i = r.net.first[c], j = r.net.second[c];
+    const Real h = r.net.conductance[c];
+    l(i, i) += h;
+    l(j, j) += h;
+    l(i, j) -= h;
+    l(j, i) -= h;
+  }
+  Eigen::VectorXd inv_sqrt_c(r.n);
+  for (std::size_t i = 0; i < r.n; ++i) inv_sqrt_c[i] = 1.0 / std::sqrt(r.state.capacity[i]);
+  const Eigen::MatrixXd sym = inv_sqrt_c.asDiagonal() * l * inv_sqrt_c.asDiagonal();
+  const Real lambda_max = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sym).eigenvalues().maxCoeff();
+  const Real stable = explicit_stable_step(r.state, r.net);
+  EXPECT_LE(stable, 2.0 / lambda_max);
+  EXPECT_GE(stable, 1.0 / lambda_max);
+}
+
+TEST(ThermalConservation, ExplicitConservesHeatToRoundOff) {
+  RandomNetwork r;
+  std::vector<Real> heat0, scale;
+  for (std::size_t f = 0; f < 3; ++f) {
+    heat0.push_back(r.state.heat(f));
+    scale.push_back(heat_scale(r.state, f));
+  }
+  ExplicitThermalIntegrator explicit_integrator;
+  const Real dt = 7.3 * explicit_stable_step(r.state, r.net);
+  for (int call = 0; call < 300; ++call) explicit_integrator.advance(r.state, r.net, r.x, no_advection(), dt);
+  EXPECT_GE(explicit_integrator.stats().steps, 300 * 8);
+  for (std::size_t f = 0; f < 3; ++f) EXPECT_NEAR(r.state.heat(f), heat0[f], 1e-13 * scale[f]) << "field " << f;
+}
+
+TEST(ThermalConservation, CvodeConservesHeatToItsTolerance) {
+  RandomNetwork r;
+  std::vector<Real> heat0, scale;
+  for (std::size_t f = 0; f < 3; ++f) {
+    heat0.push_back(r.state.heat(f));
+    scale.push_back(heat_scale(r.state, f));
+  }
+  // Asserted to the tolerance; in fact BDF + Newton with the exact
+  // Jacobian and a direct solve conserves this linear invariant to round-off
+  // (about 1e-15 of the scale here), since 1^T C J = 0.
+  const Real rtol = 1e-8;
+  CvodeThermalIntegrator cvode(rtol, 1e-12);
+  for (int call = 0; call < 50; ++call) cvode.advance(r.state, r.net, r.x, no_advection(), 10.0);
+  for (std::size_t f = 0; f < 3; ++f) EXPECT_NEAR(r.state.heat(f), heat0[f], rtol * scale[f]) << "field " << f;
+}
+
+// With sources S_i the heat of every field grows by (sum S) t: exactly for
+// forward Euler (the heat update is linear), to tolerance for CVODE; and
+// the network settles into uniform heating, every grain warming at
+// sum S / sum C. The steady solver returns that state directly, with the
+// heat advanced by (sum S) dt.
+TEST(ThermalConservation, SourcesInjectPowerTimesTime) {
+  RandomNetwork base;
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  Real power = 0;
+  for (std::size_t i = 0; i < base.n; i += 3) {
+    base.state.source[i] = -0.5 + 1.5 * u(base.rng);
+    power += base.state.source[i];
+  }
+  ASSERT_GT(std::abs(power), 0.1);
+  std::vector<Real> heat0;
+  for (std::size_t f = 0; f < 3; ++f) heat0.push_back(base.state.heat(f));
+  const Real uniform_rate = power / base.capacity();
+
+  const Real t_end = 300.0;
+  {
+    RandomNetwork r = base;
+    ExplicitThermalIntegrator explicit_integrator;
+    for (int call = 0; call < 100; ++call) explicit_integrator.advance(r.state, r.net, r.x, no_advection(), 3.0);
+    for (std::size_t f = 0; f < 3; ++f)
+      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end, 1e-12 * (heat_scale(r.state, f) + std::abs(power) * t_end));
+    std::vector<Real> rate;
+    conduction_rates(r.state, r.net, r.x, rate);
+    for (Real q : rate) EXPECT_NEAR(q, uniform_rate, 1e-9 * std::abs(uniform_rate));
+  }
+  {
+    RandomNetwork r = base;
+    CvodeThermalIntegrator cvode(1e-9, 1e-12);
+    for (int call = 0; call < 10; ++call) cvode.advance(r.state, r.net, r.x, no_advection(), 30.0);
+    for (std::size_t f = 0; f < 3; ++f)
+      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end, 1e-8 * (heat_scale(r.state, f) + std::abs(power) * t_end));
+    std::vector<Real> rate;
+    conduction_rates(r.state, r.net, r.x, rate);
+    for (Real q : rate) EXPECT_NEAR(q, uniform_rate, 1e-5 * std::abs(uniform_rate));
+  }
+  {
+    RandomNetwork r = base;
+    SteadyThermalSolver steady;
+    steady.advance(r.state, r.net, r.x, no_advection(), t_end);
+    for (std::size_t f = 0; f < 3; ++f)
+      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end, 1e-13 * (heat_scale(r.state, f) + std::abs(power) * t_end));
+    std::vector<Real> rate;
+    conduction_rates(r.state, r.net, r.x, rate);
+    for (Real q : rate) EXPECT_NEAR(q, uniform_rate, 1e-12);
+  }
+}
+
+// Fixed grains keep their theta bit for bit; the free grains reach the
+// harmonic field between them (zero net inflow), the same for all three.
+TEST(ThermalConservation, FixedGrainsKeepTheirTemperature) {
+  RandomNetwork base;
+  const std::vector<std::size_t> fixed = {0, 7, 19, 33};
+  for (std::size_t i : fixed) {
+    base.state.fixed[i] = 1;
+    for (std::size_t f = 0; f < 3; ++f) base.state.field(f)[i] = 3.0 + static_cast<Real>(i) - static_cast<Real>(f);
+  }
+  RandomNetwork e = base, c = base, s = base;
+  ExplicitThermalIntegrator explicit_integrator;
+  for (int call = 0; call < 200; ++call) explicit_integrator.advance(e.state, e.net, e.x, no_advection(), 2.0);
+  CvodeThermalIntegrator cvode(1e-10, 1e-13);
+  cvode.advance(c.state, c.net, c.x, no_advection(), 400.0);
+  SteadyThermalSolver steady;
+  steady.advance(s.state, s.net, s.x, no_advection(), 1.0);
+  for (const RandomNetwork* r : {&e, &c, &s})
+    for (std::size_t i : fixed)
+      for (std::size_t f = 0; f < 3; ++f) EXPECT_EQ(r->state.field(f)[i], base.state.field(f)[i]);
+  EXPECT_LT(steady_residual(s.state, s.net, s.x), 1e-13);
+  for (std::size_t k = 0; k < base.state.theta.size(); ++k) {
+    EXPECT_NEAR(e.state.theta[k], s.state.theta[k], 1e-10);
+    EXPECT_NEAR(c.state.theta[k], s.state.theta[k], 1e-7);
+  }
+}
+
+// Disconnected pieces (an isolated grain, an isolated pair, and the main
+// network): each piece keeps its own heat, an isolated grain is untouched,
+// and every free grain ends with zero net inflow; explicit and CVODE at long
+// times agree with the steady field.
+TEST(ThermalConservation, SteadyHandlesDisconnectedClusters) {
+  RandomNetwork base;
+  const std::size_t n = base.n + 3;  // grains n-3: isolated; n-2, n-1: a pair
+  ThermalState s(n, base.state.gradient);
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) s.capacity[i] = i < base.n ? base.state.capacity[i] : 0.5 + u(base.rng);
+  for (Real& t : s.theta) t = 2 * u(base.rng) - 1;
+  ThermalNetwork net = base.net;
+  add_contact(net, static_cast<Index>(n - 2), static_cast<Index>(n - 1), 0.7, Vec3(0.4, -0.8, 0.3));
+  std::vector<Vec3> x = base.x;
+  x.resize(n, Vec3(0.5, 0.5, 0.5));
+  const std::vector<Index> roots = thermal_test::cluster_roots(n, net);
+
+  auto cluster_heat = [&](const ThermalState& st, std::size_t f, Index root) {
+    Real h = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (roots[i] == root) h += st.capacity[i] * st.field(f)[i];
+    return h;
+  };
+  const ThermalState initial = s;
+  ThermalState e = s, c = s;
+  SteadyThermalSolver steady;
+  steady.advance(s, net, x, no_advection(), 1.0);
+  ExplicitThermalIntegrator explicit_integrator;
+  for (int call = 0; call < 200; ++call) explicit_integrator.advance(e, net, x, no_advection(), 2.0);
+  CvodeThermalIntegrator cvode(1e-10, 1e-13);
+  cvode.advance(c, net, x, no_advection(), 400.0);
+
+  EXPECT_LT(steady_residual(s, net, x), 1e-13);
+  for (std::size_t f = 0; f < 3; ++f) {
+    for (Index root : {roots[0], roots[n - 1]}) {
+      const Real h0 = cluster_heat(initial, f, root);
+      EXPECT_NEAR(cluster_heat(s, f, root), h0, 1e-13);
+      EXPECT_NEAR(cluster_heat(e, f, root), h0, 1e-12);
+      EXPECT_NEAR(cluster_heat(c, f, root), h0, 1e-8);
+    }
+    for (const ThermalState* st : {&s, &e, &c}) EXPECT_EQ(st->field(f)[n - 3], initial.field(f)[n - 3]);
+    // The isolated pair carries no heat: T_j - T_i = G . r + theta_j - theta_i = 0.
+    EXPECT_NEAR(s.gradient[f].dot(net.branch.back()) + s.field(f)[n - 1] - s.field(f)[n - 2], 0.0, 1e-14);
+  }
+  for (std::size_t k = 0; k < s.theta.size(); ++k) {
+    EXPECT_NEAR(e.theta[k], s.theta[k], 1e-10);
+    EXPECT_NEAR(c.theta[k], s.theta[k], 1e-7);
+  }
+}
+
+// ---------------------------------------------------------------- ambient
+
+// One isolated grain exchanging with the ambient: T(t) = T_amb + (T_0 -
+// T_amb) exp(-h t / C), with the gradient part G . x of T included.
+TEST(ThermalAmbient, IsolatedGrainRelaxesAtRateHOverC) {
+  const Real capacity = 2.0, h = 0.3, t_amb = 1.5;
+  const std::vector<Vec3> x = {Vec3(0.4, 0.7, 0.2)};
+  auto make = [&] {
+    ThermalState s(1, {Vec3(1.0, -2.0, 0.5)});
+    s.capacity[0] = capacity;
+    s.ambient_conductance[0] = h;
+    s.ambient_temperature = t_amb;
+    s.theta[0] = 3.0;
+    return s;
+  };
+  const ThermalNetwork none;
+  const Real excess0 = make().temperature(0, 0, x[0]) - t_amb;
+  auto exact = [&](Real t) { return excess0 * std::exp(-h * t / capacity); };
+
+  ThermalState e = make();
+  EXPECT_DOUBLE_EQ(explicit_stable_step(e, none), capacity / h);
+  ExplicitThermalIntegrator explicit_integrator;
+  const Real dt = 0.1;
+  for (int k = 1; k <= 100; ++k) {
+    explicit_integrator.advance(e, none, x, no_advection(), dt);
+    const Real excess = e.temperature(0, 0, x[0]) - t_amb;
+    EXPECT_NEAR(excess, excess0 * std::pow(1.0 - h * dt / capacity, k), 1e-13);
+    const Real t = k * dt, rate = h / capacity;
+    EXPECT_NEAR(excess, exact(t), 0.6 * rate * rate * dt * t * std::abs(excess0));  // first order
+  }
+
+  ThermalState c = make();
+  CvodeThermalIntegrator cvode(1e-10, 1e-14);
+  for (int k = 1; k <= 20; ++k) {
+    cvode.advance(c, none, x, no_advection(), 0.5);
+    EXPECT_NEAR(c.temperature(0, 0, x[0]) - t_amb, exact(0.5 * k), 1e-8 * std::abs(excess0));
+  }
+
+  ThermalState s = make();
+  SteadyThermalSolver steady;
+  steady.advance(s, none, x, no_advection(), 1.0);
+  EXPECT_NEAR(s.temperature(0, 0, x[0]), t_amb, 1e-15);
+}
+
+// A connected network with h_i / C_i the same for every grain and no
+// gradient: the network cannot change the total excess heat, so
+// sum C_i (T_i - T_amb) decays exactly as exp(-(h/C) t) whatever the
+// conductances; the steady state is T = T_amb everywhere.
+TEST(ThermalAmbient, NetworkExcessHeatDecaysAtRateHOverC) {
+  RandomNetwork base;
+  const Real ratio = 0.05;  // h_i / C_i
+  base.state.gradient.assign(3, Vec3::Zero());
+  base.state.ambient_temperature = 0.25;
+  for (std::size_t i = 0; i < base.n; ++i) base.state.ambient_conductance[i] = ratio * base.state.capacity[i];
+  auto excess = [&](const ThermalState& s, std::size_t f) {
+    return s.heat(f) - base.capacity() * s.ambient_temperature;
+  };
+  const Real t_end = 20.0;
+  RandomNetwork e = base, c = base, s = base;
+  ExplicitThermalIntegrator explicit_integrator;
+  const Real dt = 0.01;
+  for (int k = 0; k < 2000; ++k) explicit_integrator.advance(e.state, e.net, e.x, no_advection(), dt);
+  CvodeThermalIntegrator cvode(1e-10, 1e-14);
+  cvode.advance(c.state, c.net, c.x, no_advection(), t_end);
+  SteadyThermalSolver steady;
+  steady.advance(s.state, s.net, s.x, no_advection(), 1.0);
+  for (std::size_t f = 0; f < 3; ++f) {
+    const Real e0 = excess(base.state, f);
+    EXPECT_NEAR(excess(e.state, f), e0 * std::pow(1.0 - ratio * dt, 2000), 1e-12 * heat_scale(base.state, f));
+    EXPECT_NEAR(excess(c.state, f), e0 * std::exp(-ratio * t_end), 1e-8 * heat_scale(base.state, f));
+  }
+  for (Real t : s.state.theta) EXPECT_NEAR(t, 0.25, 1e-14);
+}
+
+// -------------------------------------------------------------- advection
+
+// d theta/dt = -G . v' on a grain without contacts (fixed grains excepted).
+TEST(ThermalAdvection, IsolatedGrainsFollowMinusGDotV) {
+  const Vec3 g(1.0, 2.0, 3.0);
+  const std::vector<Vec3> x = {Vec3::Zero(), Vec3::Ones()};
+  const std::vector<Vec3> v = {Vec3(0.2, -0.1, 0.3), Vec3(1.0, 1.0, 1.0)};
+  auto make = [&] {
+    ThermalState s(2, {g});
+    s.theta = {0.5, 0.5};
+    s.fixed = {0, 1};
+    return s;
+  };
+  const ThermalNetwork none;
+  const Real expected = 0.5 - g.dot(v[0]) * 4.0;
+  ThermalState e = make(), c = make();
+  ExplicitThermalIntegrator explicit_integrator;
+  for (int k = 0; k < 8; ++k) explicit_integrator.advance(e, none, x, v, 0.5);
+  CvodeThermalIntegrator cvode(1e-10, 1e-14);
+  cvode.advance(c, none, x, v, 4.0);
+  EXPECT_NEAR(e.theta[0], expected, 1e-14);
+  EXPECT_NEAR(c.theta[0], expected, 1e-9);
+  EXPECT_EQ(e.theta[1], 0.5);
+  EXPECT_EQ(c.theta[1], 0.5);
+}
+
+// ------------------------------------------------------------- CVODE reuse
+
+// One CVODE integrator over a changing network (new sparsity, more
+// contacts than its KLU storage) gives what fresh integrators give.
+TEST(ThermalCvode, ReusedIntegratorFollowsNetworkChanges) {
+  RandomNetwork a;
+  std::mt19937_64 rng(99);
+  const ThermalNetwork small = random_network(a.n, 5, rng);
+  const ThermalNetwork large = random_network(a.n, 300, rng);
+  ThermalState reused = a.state, fresh = a.state;
+  CvodeThermalIntegrator one(1e-10, 1e-13);
+  int step = 0;
+  for (const ThermalNetwork* net : {&small, &large, &small, &large}) {
+    one.advance(reused, *net, a.x, no_advection(), 1.5);
+    CvodeThermalIntegrator other(1e-10, 1e-13);
+    other.advance(fresh, *net, a.x, no_advection(), 1.5);
+    for (std::size_t k = 0; k < fresh.theta.size(); ++k)
+      ASSERT_NEAR(reused.theta[k], fresh.theta[k], 1e-8) << "stage " << step << ", unknown " << k;
+    ++step;
+  }
+  EXPECT_EQ(one.stats().calls, 4);
+}
+
+}  // namespace
+}  // namespace granheat
