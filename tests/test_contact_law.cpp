@@ -43,8 +43,8 @@ double hertz_collision_time(double E, double dij, double mstar, double v) {
 }
 
 struct CollisionResult {
-  double restitution = 0;   // -(v_rel after) / (v_rel before) along the line of centres
-  double contact_time = 0;  // overlap > 0, ends interpolated
+  double restitution = 0;       // -(v_rel after) / (v_rel before) along the line of centres
+  double contact_time = 0;      // overlap > 0, ends interpolated
   double max_energy_error = 0;  // max |E(t) - E(0)| / E(0), E = kinetic + elastic
   double final_kinetic_ratio = 0;
 };
@@ -153,8 +153,8 @@ TEST_P(ContactLawRestitution, BinaryCollisionReturnsConfiguredRestitution) {
     Particles tmp;
     add_grain(tmp, Vec3::Zero(), d0);
     add_grain(tmp, Vec3::Zero(), d1);
-    const double tc = hertz_collision_time(1.0, contact::pair_diameter(d0, d1),
-                                           contact::reduced_mass(tmp.mass[0], tmp.mass[1]), v);
+    const double tc =
+        hertz_collision_time(1.0, contact::pair_diameter(d0, d1), contact::reduced_mass(tmp.mass[0], tmp.mass[1]), v);
     const CollisionResult r = collide(model, d0, d1, v, tc / 4000.0);
     EXPECT_NEAR(r.restitution, e, 1e-3) << "d0=" << d0 << " d1=" << d1 << " v=" << v;
     EXPECT_NEAR(r.final_kinetic_ratio, e * e, 2e-3);
@@ -282,7 +282,7 @@ TEST(ContactLawTangential, StickThenCoulombSlipAndReversal) {
     const ContactSums s = pair.step(dt);
     dissipated_back += s.dissipated;
     const double ft = (pair.p.force[1] - pair.p.force[1].dot(n) * n).dot(slip);  // signed along slip
-    const double expect = std::min(-limit + kt * k * delta, limit);  // was -limit: opposing +slip
+    const double expect = std::min(-limit + kt * k * delta, limit);              // was -limit: opposing +slip
     ASSERT_NEAR(ft, expect, 1e-9 * limit) << "reverse step " << k;
     if (k * delta < 1.999 * stick) {
       ASSERT_LT(std::abs(dissipated_back), 4e-3 * stick_energy) << "elastic unloading dissipates, step " << k;
@@ -427,8 +427,11 @@ TEST(ContactLawBalance, ForcesAndTorquesBalanceInRandomCluster) {
   NeighborList list;
   ContactTable table;
   test::build_table(p, cell, list, table);
-  const ContactModel model = make_model({.friction = 0.3, .damping_ratio = 0.2, .rolling_limit = 0.2,
-                                         .twisting_limit = 8.0 / 15.0, .tangential_damping = 0.1});
+  const ContactModel model = make_model({.friction = 0.3,
+                                         .damping_ratio = 0.2,
+                                         .rolling_limit = 0.2,
+                                         .twisting_limit = 8.0 / 15.0,
+                                         .tangential_damping = 0.1});
   const double dt = 0.02;
   int sliding = 0, contacts = 0;
   compute_contact_forces(p, cell, table, model, dt);

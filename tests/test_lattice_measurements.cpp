@@ -105,8 +105,8 @@ void expect_isotropic(const Mat3& t, Real value, Real tol, const char* what) {
 }
 
 void check_lattice(const LatticeCase& c, Real d, Real overlap) {
-  SCOPED_TRACE(::testing::Message() << "grains " << c.p.size() << " d " << d << " overlap " << overlap
-                                    << " offset " << c.cell.shear_offset());
+  SCOPED_TRACE(::testing::Message() << "grains " << c.p.size() << " d " << d << " overlap " << overlap << " offset "
+                                    << c.cell.shear_offset());
   const Real E = 1.0, ks = 1.0;
   const Real a = std::sqrt(d * overlap);
   const Real F = E * a * overlap;
@@ -133,8 +133,8 @@ void check_lattice(const LatticeCase& c, Real d, Real overlap) {
   // Elastic energy: (2/5) F dn per contact.
   EXPECT_NEAR(m.elastic_energy / (m.contacts * 0.4 * F * overlap), 1.0, 1e-12);
   // Shear-plane eigen-analysis: equal eigenvalues, equal to zz.
-  for (const auto& [pr, v] : {std::pair{m.principal_sigma, sigma}, std::pair{m.principal_sigma_n, sigma},
-                              std::pair{m.principal_k, k}}) {
+  for (const auto& [pr, v] :
+       {std::pair{m.principal_sigma, sigma}, std::pair{m.principal_sigma_n, sigma}, std::pair{m.principal_k, k}}) {
     EXPECT_NEAR(pr.major / v, 1.0, 1e-12);
     EXPECT_NEAR(pr.minor / v, 1.0, 1e-12);
     EXPECT_NEAR(pr.zz / v, 1.0, 1e-12);
@@ -181,7 +181,7 @@ TEST(LatticeMeasurements, RotatedSimpleCubicSameAsAligned) {
 TEST(LatticeMeasurements, FccContactSumsMatchAnalytic) {
   for (const Real overlap : {1e-3, 1e-2}) check_lattice(fcc_case(3, 1.0, overlap), 1.0, overlap);
   check_lattice(fcc_case(3, 1.0, 1e-2, 1.0), 1.0, 1e-2);  // offset of one cube edge
-  check_lattice(fcc_case(2, 1.5, 1e-2), 1.5, 1e-2);        // smallest cell: 2 cubes of ~2.1
+  check_lattice(fcc_case(2, 1.5, 1e-2), 1.5, 1e-2);       // smallest cell: 2 cubes of ~2.1
 }
 
 TEST(LatticeMeasurements, ConductanceOfUnlikeGrains) {

@@ -18,8 +18,17 @@ namespace {
 std::vector<Vec3> test_cells() { return {Vec3(4, 4, 4), Vec3(6.5, 3.2, 5), Vec3(3, 7.3, 4.1), Vec3(10, 2.5, 2.5)}; }
 
 std::vector<Real> test_offsets(Real lx) {
-  return {0.0,     1e-300,        1e-12,    1e-9,       lx / 3.0, 0.5 * lx, lx - 1e-9,
-          lx * (1 - 1e-16), 0.77 * lx, 1.0,  std::nextafter(lx, 0.0)};
+  return {0.0,
+          1e-300,
+          1e-12,
+          1e-9,
+          lx / 3.0,
+          0.5 * lx,
+          lx - 1e-9,
+          lx * (1 - 1e-16),
+          0.77 * lx,
+          1.0,
+          std::nextafter(lx, 0.0)};
 }
 
 // The integer image (kx, ky, kz) with b = x_j + shift(k) - x_i, if any.
@@ -103,9 +112,9 @@ TEST(LeesEdwardsCell, WrapKeepsInsideAndMapsToAnImage) {
       for (int t = 0; t < 500; ++t)
         xs.emplace_back((2 * u(rng) - 0.5) * L.x(), (2 * u(rng) - 0.5) * L.y(), (2 * u(rng) - 0.5) * L.z());
       // Edge cases: just below zero (the sum rounds up to L), on the faces.
-      for (const Real y : {-1e-18, -1e-300, -0.0, 0.0, L.y(), std::nextafter(L.y(), 0.0), -L.y(), 2 * L.y(),
-                           std::nextafter(2 * L.y(), 0.0), std::nextafter(-L.y(), 0.0),
-                           -std::numeric_limits<Real>::denorm_min()})
+      for (const Real y :
+           {-1e-18, -1e-300, -0.0, 0.0, L.y(), std::nextafter(L.y(), 0.0), -L.y(), 2 * L.y(),
+            std::nextafter(2 * L.y(), 0.0), std::nextafter(-L.y(), 0.0), -std::numeric_limits<Real>::denorm_min()})
         for (const Real x : {-1e-18, 0.0, L.x(), 0.3 * L.x(), std::nextafter(2 * L.x(), 0.0)})
           xs.emplace_back(x, y, -1e-18);
       for (const Vec3& x0 : xs) {

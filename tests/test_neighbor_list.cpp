@@ -50,10 +50,9 @@ TEST(NeighborList, BuildMatchesBruteForce) {
     // then rescale positions and cell to the actual radius.
     const Real r0 = 1.2 + kSkin;  // upper bound of cutoff + skin
     const std::vector<Vec3> shapes = {
-        Vec3(2, 2, 2),        // smallest allowed cell: 2 x 2 x 2 linked cells
-        Vec3(2, 2.01, 2.3),   // just above it
-        Vec3(3.1, 2, 5),      Vec3(2, 6.2, 2.5), Vec3(7.3, 3.05, 2.2), Vec3(4.5, 4.5, 4.5),
-        Vec3(10.1, 2.2, 3.3),
+        Vec3(2, 2, 2),       // smallest allowed cell: 2 x 2 x 2 linked cells
+        Vec3(2, 2.01, 2.3),  // just above it
+        Vec3(3.1, 2, 5),    Vec3(2, 6.2, 2.5), Vec3(7.3, 3.05, 2.2), Vec3(4.5, 4.5, 4.5), Vec3(10.1, 2.2, 3.3),
     };
     const Vec3 L_guess = shapes[shape] * r0;
     Particles p = grains_for(L_guess, seed++);
@@ -62,9 +61,9 @@ TEST(NeighborList, BuildMatchesBruteForce) {
     const Vec3 L = shapes[shape] * r;
     for (auto& x : p.position) x = x.cwiseProduct(L.cwiseQuotient(L_guess));
     const Real w = L.x() / std::floor(L.x() / r);  // linked-cell width along x
-    std::vector<Real> offsets = {0.0,       1e-9,           L.x() / 3, L.x() - 1e-9, 0.5 * L.x(),
-                                 w,         w - 1e-12,      w + 1e-12, 2 * w,        std::nextafter(L.x(), 0.0),
-                                 L.x() - r, r,              L.x() - w};
+    std::vector<Real> offsets = {0.0,       1e-9,      L.x() / 3, L.x() - 1e-9, 0.5 * L.x(),
+                                 w,         w - 1e-12, w + 1e-12, 2 * w,        std::nextafter(L.x(), 0.0),
+                                 L.x() - r, r,         L.x() - w};
     for (int k = 0; k < 6; ++k) offsets.push_back(u(rng) * L.x());
     for (const Real s : offsets) {
       LeesEdwardsCell cell(L, 0.1);
@@ -209,7 +208,6 @@ TEST(NeighborList, ListStaysCompleteInShearedBreathingCell) {
   // step and give about 50.
   EXPECT_LT(rebuilds, 30);
 }
-
 
 // ------------------------------------------------------------ contact history
 //

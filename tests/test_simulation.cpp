@@ -26,9 +26,9 @@ Config small_config(std::vector<std::string> overrides) {
 
 TEST(Simulation, TimeStepIsFractionOfContactTime) {
   for (const auto& [fraction, kappa, E] : {std::tuple{0.05, 1e-3, 1.0}, std::tuple{0.03, 1e-4, 2.0e7}}) {
-    const Config c = parse_config("", {"numerics.time_step_fraction=" + std::to_string(fraction),
-                                       "loading.kappa=" + std::to_string(kappa),
-                                       "material.youngs_modulus=" + std::to_string(E), "grains.count=120"});
+    const Config c = parse_config(
+        "", {"numerics.time_step_fraction=" + std::to_string(fraction), "loading.kappa=" + std::to_string(kappa),
+             "material.youngs_modulus=" + std::to_string(E), "grains.count=120"});
     const DerivedParameters d = derive_parameters(c);
     EXPECT_DOUBLE_EQ(d.time_step, fraction * d.contact_time);
     // The contact time from the Hertz law itself: the typical force
@@ -196,7 +196,11 @@ Trajectory short_run(std::uint64_t seed) {
   sim.start_shear();
   for (int s = 0; s < 400; ++s) sim.step();
   const Particles& p = sim.particles();
-  return {p.position, p.velocity, p.angular_velocity, sim.cell().lengths(), sim.cell().shear_offset(),
+  return {p.position,
+          p.velocity,
+          p.angular_velocity,
+          sim.cell().lengths(),
+          sim.cell().shear_offset(),
           sim.neighbors().builds()};
 }
 
@@ -214,7 +218,8 @@ TEST(SimulationShear, SameSeedIsBitwiseReproducible) {
   // A different seed: a different sample and trajectory.
   const Trajectory c = short_run(8);
   Real max_diff = 0;
-  for (std::size_t i = 0; i < std::min(a.x.size(), c.x.size()); ++i) max_diff = std::max(max_diff, (a.x[i] - c.x[i]).norm());
+  for (std::size_t i = 0; i < std::min(a.x.size(), c.x.size()); ++i)
+    max_diff = std::max(max_diff, (a.x[i] - c.x[i]).norm());
   EXPECT_GT(max_diff, 0.5);
   EXPECT_NE(a.lengths, c.lengths);
 }

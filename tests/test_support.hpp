@@ -23,8 +23,7 @@ namespace granheat::test {
 // Natural units of the default config: d = 1 gives m = 1.
 inline constexpr Real kDensity = 6.0 / std::numbers::pi;
 
-inline void add_grain(Particles& p, const Vec3& x, Real d, Real density = kDensity, Real ks = 1.0,
-                      Real cp = 1.0) {
+inline void add_grain(Particles& p, const Vec3& x, Real d, Real density = kDensity, Real ks = 1.0, Real cp = 1.0) {
   p.add(x, d, density, ks, cp);
 }
 
