@@ -69,17 +69,17 @@ using granheat::Real;
 using granheat::Vec3;
 
 // The common problem (peers' README).
-constexpr Real kYoungPeers = 1.0e8;   // E
-constexpr Real kPoisson = 0.3;        // nu
+constexpr Real kYoungPeers = 1.0e8;                                                 // E
+constexpr Real kPoisson = 0.3;                                                      // nu
 constexpr Real kYoungGranheat = kYoungPeers / (3.0 * (1.0 - kPoisson * kPoisson));  // E_g, see above
 constexpr Real kDensity = 2500.0;
-constexpr Real kDiameter = 1.0e-3;    // mean d
-constexpr Real kPolydispersity = 0.1; // U[0.9, 1.1] d
+constexpr Real kDiameter = 1.0e-3;     // mean d
+constexpr Real kPolydispersity = 0.1;  // U[0.9, 1.1] d
 constexpr Real kTimeStep = 1.0e-6;
-constexpr Real kSkin = 1.0e-4;        // m; granheat's numerics.skin is in mean diameters
-constexpr Real kSigmaYY = 1.52e5;     // sigma_yy of the static packing (peers: 1.515-1.524e5 Pa)
-constexpr Real kConductivity = 1.0;   // LIGGGHTS deck
-constexpr Real kHeatCapacity = 800.0; // LIGGGHTS deck
+constexpr Real kSkin = 1.0e-4;         // m; granheat's numerics.skin is in mean diameters
+constexpr Real kSigmaYY = 1.52e5;      // sigma_yy of the static packing (peers: 1.515-1.524e5 Pa)
+constexpr Real kConductivity = 1.0;    // LIGGGHTS deck
+constexpr Real kHeatCapacity = 800.0;  // LIGGGHTS deck
 constexpr const char* kDefaultData = "/work/shared/bench/peers/common/packed.data";
 
 struct Variant {
@@ -211,8 +211,8 @@ void generate(long grains, std::uint64_t seed, Particles& p, LeesEdwardsCell& ce
   p = sim.particles();
   // A fresh cell: the preparation leaves a (tiny) height rate.
   cell = LeesEdwardsCell(sim.cell().lengths(), 0.0);
-  std::fprintf(stderr, "  generated %ld grains in %.1f s (%ld steps): solid fraction %.4f, sigma_yy %.4g Pa\n",
-               grains, wall, sim.steps(), p.solid_volume() / cell.volume(), sim.last_sigma_yy());
+  std::fprintf(stderr, "  generated %ld grains in %.1f s (%ld steps): solid fraction %.4f, sigma_yy %.4g Pa\n", grains,
+               wall, sim.steps(), p.solid_volume() / cell.volume(), sim.last_sigma_yy());
 }
 
 }  // namespace
@@ -230,10 +230,13 @@ int main(int argc, char** argv) {
   app.add_option("-v,--variant", variant_name,
                  "hertz: Hertz + Coulomb, static; hertz_heat: + explicit contact conduction; full_model: + rolling "
                  "and twisting resistance; sheared: Hertz in the Lees-Edwards cell at --shear-rate, constant "
-                 "volume; sheared_heat: + conduction (" + names + ")")
+                 "volume; sheared_heat: + conduction (" +
+                     names + ")")
       ->capture_default_str();
   app.add_option("-d,--data", data, "LAMMPS data file of the packing (atom style sphere)")->capture_default_str();
-  app.add_option("-n,--steps", steps, "timed steps (0: set up only)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("-n,--steps", steps, "timed steps (0: set up only)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("-w,--warmup", warmup, "untimed warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("-t,--threads", threads, "numerics.threads (OpenMP; granheat is not threaded yet)")
       ->capture_default_str()
@@ -245,13 +248,14 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   app.add_option("--seed", seed, "seed of a generated packing")->capture_default_str();
-  app.add_option("--save-packing", save_packing, "write the packing used (after replication/generation) as a LAMMPS data file");
+  app.add_option("--save-packing", save_packing,
+                 "write the packing used (after replication/generation) as a LAMMPS data file");
   app.add_option("--shear-rate", shear_rate, "gamma_dot of the sheared variants [1/s]")->capture_default_str();
   app.add_flag("--timers", timers, "print granheat's phase timers of the timed segment");
   CLI11_PARSE(app, argc, argv);
 
-  const auto variant = std::find_if(kVariants.begin(), kVariants.end(),
-                                    [&](const Variant& v) { return variant_name == v.name; });
+  const auto variant =
+      std::find_if(kVariants.begin(), kVariants.end(), [&](const Variant& v) { return variant_name == v.name; });
   if (variant == kVariants.end()) {
     std::cerr << "granheat_bench: unknown variant '" << variant_name << "' (" << names << ")\n";
     return 2;
@@ -319,7 +323,8 @@ int main(int argc, char** argv) {
     const double z = 2.0 * static_cast<double>(last.contacts) / static_cast<double>(n);
     const double us = grain_steps > 0 ? 1e6 * wall / grain_steps : 0.0;
     const double cpu_us = grain_steps > 0 ? 1e6 * cpu / grain_steps : 0.0;
-    const double us_contact = steps > 0 && last.contacts > 0 ? 1e6 * wall / (static_cast<double>(steps) * last.contacts) : 0.0;
+    const double us_contact =
+        steps > 0 && last.contacts > 0 ? 1e6 * wall / (static_cast<double>(steps) * last.contacts) : 0.0;
 
     std::fprintf(stderr,
                  "granheat_bench %s: %ld grains (%s), solid fraction %.4f, E_g %.4g Pa (E %.3g, nu %.2f), dt %g s, "
@@ -331,8 +336,9 @@ int main(int argc, char** argv) {
                  "CPU %.3f s (%.0f%% of the wall: the rest is time taken by other processes), %.4f CPU-us per "
                  "grain-step\n",
                  warmup, steps, wall, us, us_contact, cpu, wall > 0 ? 100.0 * cpu / wall : 0.0, cpu_us);
-    std::fprintf(stderr, "  Z %.3f, contacts %d, sigma_yy %.4g Pa, pressure %.4g Pa, list builds %ld (timed)\n", z,
-                 static_cast<int>(last.contacts), sim.last_sigma_yy(), sim.last_pressure(),
+    std::fprintf(stderr,
+                 "  Z %.3f, contacts %d, sigma_yy %.4g Pa, pressure %.4g Pa, list pairs %zu, list builds %ld (timed)\n",
+                 z, static_cast<int>(last.contacts), sim.last_sigma_yy(), sim.last_pressure(), sim.neighbors().size(),
                  sim.neighbors().builds() - builds0);
     if (variant->shear)
       std::fprintf(stderr, "  shear strain %.3g, Ly %.9g -> %.9g m (relative change %.2e)\n", sim.strain(), ly0, ly1,
@@ -347,12 +353,13 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "BENCH code=granheat variant=%s threads=%d grains=%ld steps=%ld warmup=%ld wall_s=%.6f cpu_s=%.6f "
-        "us_per_grain_step=%.6f cpu_us_per_grain_step=%.6f us_per_contact_step=%.6f Z=%.4f contacts=%d sigma_yy=%.6g solid_fraction=%.5f "
-        "list_builds=%ld Ly_rel_change=%.3e heap_bytes_per_grain=%.1f rss_bytes_per_grain=%.1f "
+        "us_per_grain_step=%.6f cpu_us_per_grain_step=%.6f us_per_contact_step=%.6f Z=%.4f contacts=%d sigma_yy=%.6g "
+        "solid_fraction=%.5f "
+        "list_pairs=%zu list_builds=%ld Ly_rel_change=%.3e heap_bytes_per_grain=%.1f rss_bytes_per_grain=%.1f "
         "hwm_bytes_per_grain=%.1f\n",
         variant->name, threads, n, steps, warmup, wall, cpu, us, cpu_us, us_contact, z, static_cast<int>(last.contacts),
-        sim.last_sigma_yy(), solid_fraction, sim.neighbors().builds() - builds0, (ly1 - ly0) / ly0,
-        (after.heap - before.heap) / static_cast<double>(n), after.rss / static_cast<double>(n),
+        sim.last_sigma_yy(), solid_fraction, sim.neighbors().size(), sim.neighbors().builds() - builds0,
+        (ly1 - ly0) / ly0, (after.heap - before.heap) / static_cast<double>(n), after.rss / static_cast<double>(n),
         after.hwm / static_cast<double>(n));
     std::fflush(stdout);
   } catch (const granheat::Error& e) {

@@ -30,13 +30,13 @@ constexpr int kMaxObjects = 64;
 
 // Attribute names written by io/output_writer.cpp and app/run.cpp, plus the
 // ones the seed generator uses.
-const char* const kAttributes[] = {"granheat_version", "config", "kappa", "normal_stress",
-                                   "time", "strain", "Lx", "shear_offset", "count", "name"};
+const char* const kAttributes[] = {"granheat_version", "config", "kappa",        "normal_stress", "time",
+                                   "strain",           "Lx",     "shear_offset", "count",         "name"};
 
 std::string temp_path() {
   const char* dir = std::getenv("TMPDIR");
-  return std::string(dir != nullptr && *dir != '\0' ? dir : "/tmp") + "/granheat_fuzz_" +
-         std::to_string(::getpid()) + ".h5";
+  return std::string(dir != nullptr && *dir != '\0' ? dir : "/tmp") + "/granheat_fuzz_" + std::to_string(::getpid()) +
+         ".h5";
 }
 
 void read_attributes(const Hdf5File& f, const std::string& object) {

@@ -99,8 +99,8 @@ void write_latest_format(const std::string& dir) {
 
 // Types and layouts other writers use.
 void write_types_layouts(const std::string& dir) {
-  const hid_t file = check(H5Fcreate((dir + "/types_layouts.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                           "file");
+  const hid_t file =
+      check(H5Fcreate((dir + "/types_layouts.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "file");
   const std::vector<float> f32{1.5F, -2.5F};
   const std::vector<std::int32_t> i32{7, -8, 9};
   const std::vector<double> f64{1.0, 2.0, 3.0, 4.0};

@@ -222,8 +222,7 @@ TEST_F(LammpsDataTest, WriteReadRoundTrip) {
     EXPECT_EQ(b.particles.diameter[i], a.particles.diameter[i]);
     EXPECT_NEAR(b.particles.mass[i], a.particles.mass[i], 1e-15 * a.particles.mass[i]);
   }
-  EXPECT_THROW(granheat::write_lammps_data((dir_ / "no" / "such" / "dir.data").string(), a.particles, a.cell),
-               IoError);
+  EXPECT_THROW(granheat::write_lammps_data((dir_ / "no" / "such" / "dir.data").string(), a.particles, a.cell), IoError);
 }
 
 std::string error_of(const LammpsDataTest& t, const std::string& name, const std::string& text, std::string* path_out) {
@@ -264,8 +263,9 @@ TEST_F(LammpsDataTest, MalformedFilesGiveUsefulErrors) {
       {"bonds", "title\n\n2 atoms\n3 bonds\n", 4, "3 bonds"},
       {"tilt_xz", "title\n\n2 atoms\n" + box + "0 0.1 0 xy xz yz\n\nAtoms\n\n" + kTwoAtoms, 0, "tilt xz"},
       {"count_too_large", with_atoms("3 atoms", kTwoAtoms), 13, "file ends after 2 of the 3 lines of section 'Atoms'"},
-      {"count_too_large_next_section", with_atoms("3 atoms", std::string(kTwoAtoms) + "\nVelocities\n\n1 0 0 0 0 0 0\n"),
-       15, "has only 2 of its 3 lines before 'Velocities'"},
+      {"count_too_large_next_section",
+       with_atoms("3 atoms", std::string(kTwoAtoms) + "\nVelocities\n\n1 0 0 0 0 0 0\n"), 15,
+       "has only 2 of its 3 lines before 'Velocities'"},
       {"count_too_small", with_atoms("1 atoms", kTwoAtoms), 13, "more than the 1 lines of section 'Atoms'"},
       {"truncated_line", with_atoms("2 atoms", "1 1 0.1 1 0.2 0.2 0.2\n2 1 0.1 1 0.6\n"), 13, "has 5 columns"},
       {"truncated_number", with_atoms("2 atoms", "1 1 0.1 1 0.2 0.2 0.2\n2 1 0.1 1 0.6 0.6 0.6e\n"), 13,

@@ -116,9 +116,9 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
           heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
         else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
           heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
-        log << format(sheared ? "%sstrain %6.3f  sigma_yy/target" : "%stime %8.4g  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
-                      tty ? "\r" : "", sheared ? m.strain : m.time, m.sigma(1, 1) / target, m.coordination, m.solid_fraction,
-                      m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
+        log << format("%s%s %8.4g  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
+                      tty ? "\r" : "", sheared ? "strain" : "time", sheared ? m.strain : m.time, m.sigma(1, 1) / target,
+                      m.coordination, m.solid_fraction, m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
             << std::flush;
         last_progress = now;
       }

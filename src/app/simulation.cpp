@@ -10,6 +10,20 @@
 
 namespace granheat {
 
+namespace {
+
+// 1 for the grains with at least one conducting contact in the network.
+std::vector<char> conducting_grains(const ThermalNetwork& network, std::size_t n) {
+  std::vector<char> c(n, 0);
+  for (std::size_t k = 0; k < network.size(); ++k) {
+    c[network.first[k]] = 1;
+    c[network.second[k]] = 1;
+  }
+  return c;
+}
+
+}  // namespace
+
 Simulation::Simulation(const Config& config) : config_(config), derived_(derive_parameters(config)) {
   particles_ = make_loose_packing(config_, cell_);
   init();
@@ -116,12 +130,16 @@ void Simulation::advance_thermal(Real dt) {
   if (h.shear_heating || h.slab_power > 0) {
     std::fill(thermal_.source.begin(), thermal_.source.end(), 0.0);
     if (h.slab_power > 0) {
-      // Power shared by grain volume in the source slab, removed likewise in the sink slab.
+      // Power shared by grain volume in the source slab, removed likewise in
+      // the sink slab, among the grains that conduct (at least one contact in
+      // this pass): a grain without contacts would gain or lose its share for
+      // ever, and the packing would carry less than slab_power.
       const Real ly = cell_.lengths().y();
+      const std::vector<char> conducting = conducting_grains(network_, n);
       Real source_volume = 0.0, sink_volume = 0.0;
       auto in = [&](std::size_t i, Real from, Real to) {
         const Real y = particles_.position[i].y() / ly;
-        return y >= from && y < to;
+        return conducting[i] != 0 && y >= from && y < to;
       };
       for (std::size_t i = 0; i < n; ++i) {
         const Real v = std::pow(particles_.diameter[i], 3);
@@ -170,9 +188,14 @@ ThermalMeasurement Simulation::measure_thermal() const {
   ThermalMeasurement m = measure_heat_flux(thermal_, network_, particles_, cell_);
   const auto bins = static_cast<std::size_t>(config_.output.profile_bins);
   if (bins > 0) {
+    // Over the grains that conduct: a grain without contacts (rattler) is
+    // outside the conducting medium and keeps its own temperature, which
+    // would bias every bin towards its initial value.
     std::vector<Real> sum(bins, 0.0), count(bins, 0.0);
     const Real ly = cell_.lengths().y();
+    const std::vector<char> conducting = conducting_grains(network_, particles_.size());
     for (std::size_t i = 0; i < particles_.size(); ++i) {
+      if (conducting[i] == 0) continue;
       const auto b = std::min(bins - 1, static_cast<std::size_t>(particles_.position[i].y() / ly * static_cast<Real>(bins)));
       sum[b] += thermal_.temperature(0, i, particles_.position[i]);
       count[b] += 1.0;
@@ -224,6 +247,28 @@ void Simulation::move_cell(Real dt) {
 }
 
 void Simulation::prepare(const std::function<void(const char*, Real)>& report) {
+  // The heating scenarios and the ambient exchange start with the run (time
+  // 0 of start_shear / start_static): the sample is prepared at the uniform
+  // initial temperature, only an imposed gradient relaxes meanwhile. So a
+  // cooling run starts at thermal.initial_temperature, an ambient cycle at
+  // phase 0 with the grains at their reference diameters, and the energy
+  // budget's heat_generated is all the heat the grains received.
+  struct HeatingOff {
+    Config& config;
+    ThermalState& thermal;
+    HeatingConfig heating = config.heating;
+    std::vector<Real> ambient_conductance = thermal.ambient_conductance;
+    HeatingOff(Config& c, ThermalState& t) : config(c), thermal(t) {
+      config.heating = HeatingConfig{};
+      std::fill(thermal.ambient_conductance.begin(), thermal.ambient_conductance.end(), 0.0);
+    }
+    ~HeatingOff() {
+      config.heating = heating;
+      thermal.ambient_conductance = ambient_conductance;
+    }
+    HeatingOff(const HeatingOff&) = delete;
+    HeatingOff& operator=(const HeatingOff&) = delete;
+  } heating_off(config_, thermal_);
   const Real tc = derived_.contact_time;
   phase_ = SimulationPhase::Compression;
   const long max_compression = static_cast<long>(config_.preparation.compression_time * tc / dt_);

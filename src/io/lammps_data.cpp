@@ -165,8 +165,7 @@ class Parser {
   std::string atom_style_;
   std::vector<AtomRow> atoms_rows_;
   std::vector<VelocityRow> velocity_rows_;
-  bool seen_atoms_ = false, seen_velocities_ = false, seen_masses_ = false, seen_pair_ = false,
-       seen_pair_ij_ = false;
+  bool seen_atoms_ = false, seen_velocities_ = false, seen_masses_ = false, seen_pair_ = false, seen_pair_ij_ = false;
   // The keyword line that ended the previous section (lookahead).
   std::optional<Line> pending_;
   std::string pending_raw_;
@@ -188,8 +187,9 @@ void Parser::parse_header_line(const Line& line) {
     if (numbers != 2) fail("expected two numbers before '" + keyword + "', got " + std::to_string(numbers));
     if (bounds_[a]) fail("'" + keyword + "' given twice");
     const Real lo = to_real(t[0], axis_keys[a]), hi = to_real(t[1], axis_keys[a]);
-    if (!(hi > lo)) fail(std::string("box bounds '") + axis_keys[a] + "' must have hi > lo, got " +
-                         std::string(t[0]) + " " + std::string(t[1]));
+    if (!(hi > lo))
+      fail(std::string("box bounds '") + axis_keys[a] + "' must have hi > lo, got " + std::string(t[0]) + " " +
+           std::string(t[1]));
     bounds_[a] = std::array<Real, 2>{lo, hi};
     return;
   }
@@ -219,17 +219,24 @@ void Parser::parse_header_line(const Line& line) {
     return;
   }
   // Topology: fine when absent (count 0), unsupported otherwise.
-  static const char* topology[] = {"bonds", "angles", "dihedrals", "impropers", "ellipsoids",
-                                   "lines", "triangles", "bodies", "crossterms"};
+  static const char* topology[] = {"bonds", "angles",    "dihedrals", "impropers", "ellipsoids",
+                                   "lines", "triangles", "bodies",    "crossterms"};
   for (const char* k : topology) {
     if (keyword != k) continue;
-    if (n != 0) fail("the file has " + std::to_string(n) + " " + keyword +
-                     ": only sphere packings without topology are supported");
+    if (n != 0)
+      fail("the file has " + std::to_string(n) + " " + keyword +
+           ": only sphere packings without topology are supported");
     return;
   }
-  static const char* ignored[] = {"bond types",          "angle types",          "dihedral types",
-                                  "improper types",      "extra bond per atom",  "extra angle per atom",
-                                  "extra dihedral per atom", "extra improper per atom", "extra special per atom"};
+  static const char* ignored[] = {"bond types",
+                                  "angle types",
+                                  "dihedral types",
+                                  "improper types",
+                                  "extra bond per atom",
+                                  "extra angle per atom",
+                                  "extra dihedral per atom",
+                                  "extra improper per atom",
+                                  "extra special per atom"};
   for (const char* k : ignored)
     if (keyword == k) return;
   fail("unrecognised header keyword '" + keyword + "'");
@@ -352,7 +359,8 @@ LammpsData Parser::parse() {
       if (seen_masses_) fail("second 'Masses' section");
       seen_masses_ = true;
       read_section("Masses", types, [&](const Line& l) {
-        if (l.tokens.size() != 2) fail("Masses line needs 2 columns (type mass), got " + std::to_string(l.tokens.size()));
+        if (l.tokens.size() != 2)
+          fail("Masses line needs 2 columns (type mass), got " + std::to_string(l.tokens.size()));
         (void)to_integer(l.tokens[0], "atom type");
         (void)to_real(l.tokens[1], "mass");
       });
@@ -365,7 +373,8 @@ LammpsData Parser::parse() {
       seen_pair_ij_ = true;
       read_section("PairIJ Coeffs", types * (types + 1) / 2, [](const Line&) {});
     } else {
-      fail("section '" + shorten(name) + "' is not supported (supported: Atoms, Velocities, Masses, Pair Coeffs, "
+      fail("section '" + shorten(name) +
+           "' is not supported (supported: Atoms, Velocities, Masses, Pair Coeffs, "
            "PairIJ Coeffs)");
     }
   }
@@ -398,7 +407,8 @@ LammpsData Parser::finish() {
   // Grains in increasing id.
   std::vector<std::size_t> order(atoms_rows_.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return atoms_rows_[a].id < atoms_rows_[b].id; });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return atoms_rows_[a].id < atoms_rows_[b].id; });
   for (std::size_t k = 1; k < order.size(); ++k) {
     const AtomRow& a = atoms_rows_[order[k - 1]];
     const AtomRow& b = atoms_rows_[order[k]];
@@ -492,8 +502,7 @@ void write_lammps_data(const std::string& path, const Particles& p, const LeesEd
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& v = p.velocity[i];
     const Vec3& w = p.angular_velocity[i];
-    std::fprintf(f.get(), "%zu %.17g %.17g %.17g %.17g %.17g %.17g\n", i + 1, v.x(), v.y(), v.z(), w.x(), w.y(),
-                 w.z());
+    std::fprintf(f.get(), "%zu %.17g %.17g %.17g %.17g %.17g %.17g\n", i + 1, v.x(), v.y(), v.z(), w.x(), w.y(), w.z());
   }
   if (std::ferror(f.get())) throw IoError(path + ": write error");
   std::FILE* raw = f.release();

@@ -5,6 +5,7 @@
 #include "granheat/scenario/config.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -12,8 +13,8 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <optional>
-#include <sstream>
 #include <string_view>
 #include <system_error>
 #include <utility>
@@ -91,8 +92,11 @@ std::string type_name(const toml::node& node) {
 
 // ------------------------------------------------------------------- ranges
 
+// (cppcheck 2.10 does not see the uses through std::optional<Bound>::operator->.)
 struct Bound {
+  // cppcheck-suppress unusedStructMember
   double value;
+  // cppcheck-suppress unusedStructMember
   bool open;  // strict inequality
 };
 
@@ -269,7 +273,7 @@ Field boolean(std::string_view section, std::string_view name, Get get) {
 }
 
 template <class Get>
-Field string(std::string_view section, std::string_view name, Get get, StringCheck check) {
+Field string(std::string_view section, std::string_view name, Get get, const StringCheck& check) {
   return {section, name,
           [get, check](Config& c, const toml::node& n, const std::string& key) {
             std::string s = read_string(n, key);
@@ -383,10 +387,7 @@ std::vector<std::string_view> sections() {
 }
 
 bool is_section(std::string_view name) {
-  for (const auto s : sections()) {
-    if (s == name) return true;
-  }
-  return false;
+  return std::ranges::any_of(sections(), [name](std::string_view s) { return s == name; });
 }
 
 const Field* find_field(std::string_view section, std::string_view name) {
@@ -410,15 +411,26 @@ std::string list_keys(std::string_view section) {
   return out;
 }
 
+// A name from the input as a message (and ConfigError::key) can show it:
+// control characters, which a quoted TOML key or an override may contain
+// ("\u0000" would cut the message short), are escaped as in TOML.
+std::string printable(std::string_view s) {
+  if (std::none_of(s.begin(), s.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; })) {
+    return std::string(s);
+  }
+  const std::string quoted = toml_string(std::string(s));
+  return quoted.substr(1, quoted.size() - 2);
+}
+
 [[noreturn]] void unknown_key(std::string_view section, std::string_view name,
                               const std::string& context = "") {
-  throw ConfigError(std::string(section) + "." + std::string(name),
-                    "unknown key '" + std::string(name) + "' in [" + std::string(section) + "]" +
+  throw ConfigError(printable(section) + "." + printable(name),
+                    "unknown key '" + printable(name) + "' in [" + printable(section) + "]" +
                         context + " (known keys: " + list_keys(section) + ")");
 }
 
 [[noreturn]] void unknown_section(std::string_view section, const std::string& context = "") {
-  throw ConfigError(std::string(section), "unknown section [" + std::string(section) + "]" +
+  throw ConfigError(printable(section), "unknown section [" + printable(section) + "]" +
                                               context + " (sections: " + list_sections() + ")");
 }
 
@@ -439,7 +451,13 @@ std::string trim(std::string_view s) {
 // inertial_number / shear_rate) removes the other member if it came from the
 // file: a sweep over kappa must work with a file that gives normal_stress.
 // Overriding both members of a pair is a contradiction like in the file.
-void apply_overrides(toml::table& doc, const std::vector<std::string>& overrides) {
+//
+// Returns, for each overridden dotted key, the text that errors about that key
+// get appended: " (override 'section.key=value')", which also says when the
+// value was not TOML and was read as a bare string.
+using OverrideNotes = std::map<std::string, std::string, std::less<>>;
+
+OverrideNotes apply_overrides(toml::table& doc, const std::vector<std::string>& overrides) {
   static constexpr std::pair<std::string_view, std::string_view> pairs[] = {
       {"kappa", "normal_stress"},
       {"normal_stress", "kappa"},
@@ -447,33 +465,47 @@ void apply_overrides(toml::table& doc, const std::vector<std::string>& overrides
       {"shear_rate", "inertial_number"},
   };
   std::vector<std::string> overridden;
+  OverrideNotes notes;
   for (const auto& text : overrides) {
     const auto eq = text.find('=');
     const std::string lhs = trim(std::string_view(text).substr(0, eq));
-    const std::string context = " (override '" + text + "')";
+    // An override without a key is named by what it is.
+    const std::string bad_key = lhs.empty() ? std::string("override") : printable(lhs);
+    const std::string shown = printable(text);
+    const std::string context = " (override '" + shown + "')";
     if (eq == std::string::npos) {
-      throw ConfigError(lhs, "malformed override '" + text + "': no '=', expected section.key=value");
+      throw ConfigError(bad_key, "malformed override '" + shown + "': no '=', expected section.key=value");
     }
+    // Blanks around the dot are allowed, as in a TOML dotted key.
     const auto dot = lhs.find('.');
-    if (dot == std::string::npos || dot == 0 || dot + 1 == lhs.size()) {
-      throw ConfigError(lhs, "malformed override '" + text + "': expected section.key=value");
+    const std::string section = dot == std::string::npos ? std::string() : trim(std::string_view(lhs).substr(0, dot));
+    const std::string name = dot == std::string::npos ? std::string() : trim(std::string_view(lhs).substr(dot + 1));
+    if (section.empty() || name.empty()) {
+      throw ConfigError(bad_key, "malformed override '" + shown + "': expected section.key=value");
     }
-    const std::string section = lhs.substr(0, dot);
-    const std::string name = lhs.substr(dot + 1);
     if (!is_section(section)) unknown_section(section, context);
     if (!find_field(section, name)) unknown_key(section, name, context);
+    std::string key = section;
+    key.append(".").append(name);
 
     const std::string value = trim(std::string_view(text).substr(eq + 1));
+    if (value.empty()) {
+      throw ConfigError(key, "malformed override '" + shown + "': no value after '=' (write \"\" for an empty string)");
+    }
     toml::table parsed;
+    bool bare = false;
     try {
       const std::string line = "v = " + value;
       parsed = toml::parse(std::string_view(line), std::string_view("override"));
     } catch (const toml::parse_error&) {
       parsed = toml::table{{"v", value}};  // bare string
+      bare = true;
     }
     if (parsed.size() != 1 || !parsed.contains("v")) {
-      throw ConfigError(lhs, "malformed override '" + text + "': the value is not a single value");
+      throw ConfigError(key, "malformed override '" + shown + "': the value is not a single value");
     }
+    notes[key] = bare ? " (override '" + shown + "': not a TOML value, so read as the string " + toml_string(value) + ")"
+                      : context;
 
     toml::node* sect = doc.get(section);
     if (!sect) {
@@ -483,7 +515,7 @@ void apply_overrides(toml::table& doc, const std::vector<std::string>& overrides
     toml::table* table = sect->as_table();
     if (!table) throw ConfigError(section, "expected a table [" + section + "], got " + type_name(*sect));
     table->insert_or_assign(name, std::move(*parsed.get("v")));
-    overridden.push_back(lhs);
+    overridden.push_back(key);
 
     if (section == "loading") {
       for (const auto& [member, partner] : pairs) {
@@ -495,6 +527,7 @@ void apply_overrides(toml::table& doc, const std::vector<std::string>& overrides
       }
     }
   }
+  return notes;
 }
 
 // --------------------------------------------------------------- cross-keys
@@ -562,6 +595,94 @@ void check_and_complete(Config& c) {
   }
 }
 
+// ------------------------------------------------------------------ derived
+
+// Extreme but in-range values (E = 1e-300 with d = 1e200, a strain of 1e300,
+// ...) can make the derived quantities overflow to inf, underflow to 0 or
+// become NaN, or ask for more steps than a run can count or finish. An
+// accepted config gives a run that can start; the error names the key the
+// quantity comes from first.
+constexpr double kMaxRunSteps = 1e15;       // loading.strain / loading.duration
+constexpr double kMaxIntervalSteps = 1e18;  // output intervals (must fit in a long)
+
+bool usable(double x) { return std::isfinite(x) && x > 0; }
+
+void check_steps(const char* key, double value, double per_step, double limit, const char* unit) {
+  if (value == 0) return;  // nothing to run, or the output is off
+  const double steps = value / per_step;
+  if (!(steps <= limit)) {
+    throw ConfigError(key, format_number(value) + " is " + format_number(steps) + " steps of " + format_number(per_step) +
+                               " " + unit + ", more than " + format_number(limit) + ": the run could never finish");
+  }
+}
+
+void check_derived(const Config& c) {
+  const DerivedParameters d = derive_parameters(c);
+  const std::string range = " (out of the floating-point range)";
+  if (!usable(d.grain_mass)) {
+    throw ConfigError("grains.diameter", "with material.density = " + format_number(c.material.density) +
+                                             " gives a grain mass of " + format_number(d.grain_mass) + range);
+  }
+  if (!usable(d.normal_stress) || !usable(d.kappa)) {
+    throw ConfigError(c.loading.kappa ? "loading.kappa" : "loading.normal_stress",
+                      "with material.youngs_modulus = " + format_number(c.material.youngs_modulus) +
+                          " gives sigma_yy = " + format_number(d.normal_stress) + " and kappa = " +
+                          format_number(d.kappa) + range);
+  }
+  if (!std::isfinite(d.shear_rate) || d.shear_rate < 0 || !std::isfinite(d.inertial_number)) {
+    throw ConfigError(c.loading.inertial_number ? "loading.inertial_number" : "loading.shear_rate",
+                      "gives a shear rate of " + format_number(d.shear_rate) + " and I = " +
+                          format_number(d.inertial_number) + range);
+  }
+  if (!usable(d.contact_time) || !usable(d.time_step)) {
+    throw ConfigError("material.youngs_modulus",
+                      "with sigma_yy = " + format_number(d.normal_stress) + ", grains.diameter = " +
+                          format_number(c.grains.diameter) + " and a grain mass of " + format_number(d.grain_mass) +
+                          " gives a Hertz contact time of " + format_number(d.contact_time) + " and a time step of " +
+                          format_number(d.time_step) + range);
+  }
+  if (d.shear_rate > 0) {
+    const double per_step = d.shear_rate * d.time_step;
+    check_steps("loading.strain", c.loading.strain, per_step, kMaxRunSteps, "strain");
+    check_steps("output.every_strain", c.output.every_strain, per_step, kMaxIntervalSteps, "strain");
+    check_steps("output.snapshot_every_strain", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps,
+                "strain");
+    check_steps("output.checkpoint_every_strain", c.output.checkpoint_every_strain, per_step, kMaxIntervalSteps,
+                "strain");
+  } else {
+    check_steps("loading.duration", c.loading.duration, d.time_step, kMaxRunSteps, "time");
+  }
+}
+
+// ------------------------------------------------------------------ reading
+
+// Config files are small; a bound keeps a device (/dev/zero) or a huge file
+// given by mistake from hanging the reader.
+constexpr std::size_t kMaxConfigBytes = std::size_t{16} << 20;
+
+// The parsed document into `config`: every section and key must be known.
+void read_document(const toml::table& doc, Config& config) {
+  for (const auto& [section_key, section_node] : doc) {
+    const std::string_view section = section_key.str();
+    const toml::table* table = section_node.as_table();
+    if (!is_section(section)) {
+      if (table) unknown_section(section);
+      throw ConfigError(printable(section),
+                        "unknown top-level key '" + printable(section) +
+                            "': keys belong in a section (sections: " + list_sections() + ")");
+    }
+    if (!table) {
+      throw ConfigError(std::string(section), "expected a table [" + std::string(section) +
+                                                  "], got " + type_name(section_node));
+    }
+    for (const auto& [name_key, node] : *table) {
+      const Field* field = find_field(section, name_key.str());
+      if (!field) unknown_key(section, name_key.str());
+      field->read(config, node, field->key());
+    }
+  }
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------- public
@@ -583,29 +704,21 @@ Config parse_config(const std::string& toml_text, const std::vector<std::string>
                                     std::to_string(where.column) + ": " +
                                     std::string(e.description()));
   }
-  apply_overrides(doc, overrides);
+  const OverrideNotes notes = apply_overrides(doc, overrides);
 
   Config config;
-  for (const auto& [section_key, section_node] : doc) {
-    const std::string_view section = section_key.str();
-    const toml::table* table = section_node.as_table();
-    if (!is_section(section)) {
-      if (table) unknown_section(section);
-      throw ConfigError(std::string(section),
-                        "unknown top-level key '" + std::string(section) +
-                            "': keys belong in a section (sections: " + list_sections() + ")");
-    }
-    if (!table) {
-      throw ConfigError(std::string(section), "expected a table [" + std::string(section) +
-                                                  "], got " + type_name(section_node));
-    }
-    for (const auto& [name_key, node] : *table) {
-      const Field* field = find_field(section, name_key.str());
-      if (!field) unknown_key(section, name_key.str());
-      field->read(config, node, field->key());
-    }
+  try {
+    read_document(doc, config);
+    check_and_complete(config);
+    check_derived(config);
+  } catch (const ConfigError& e) {
+    // Errors about a key set by an override say so.
+    const auto note = notes.find(e.key);
+    if (note == notes.end()) throw;
+    const std::string prefix = "config error: " + e.key + ": ";
+    const std::string what = e.what();
+    throw ConfigError(e.key, what.substr(std::min(prefix.size(), what.size())) + note->second);
   }
-  check_and_complete(config);
   return config;
 }
 
@@ -616,10 +729,17 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("file", "cannot read '" + path + "': " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string text;
+  std::array<char, 1 << 16> chunk{};
+  while (in.read(chunk.data(), chunk.size()) || in.gcount() > 0) {
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxConfigBytes) {
+      throw ConfigError("file", "cannot read '" + path + "': larger than " + std::to_string(kMaxConfigBytes >> 20) +
+                                    " MiB, not a config file");
+    }
+  }
   if (in.bad()) throw ConfigError("file", "cannot read '" + path + "': read error");
-  return parse_config(text.str(), overrides, path);
+  return parse_config(text, overrides, path);
 }
 
 std::string config_to_toml(const Config& config) {

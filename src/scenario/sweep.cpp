@@ -27,7 +27,7 @@ std::string value_text(const toml::node& v, const std::string& key) {
   if (!v.is_value() || v.is_date_time() || v.is_date() || v.is_time())
     throw ConfigError(key, "sweep values must be numbers, booleans, strings or arrays of them");
   std::ostringstream s;
-  if (const auto d = v.as_floating_point()) {
+  if (const auto* const d = v.as_floating_point()) {
     // Shortest text that reads back to the same double, always a TOML float.
     char buf[64];
     const auto r = std::to_chars(buf, buf + sizeof buf, d->get());
@@ -87,7 +87,7 @@ Sweep parse_sweep(const std::string& text, const std::string& path) {
   sw.mode = doc["mode"].value_or(std::string("product"));
   if (doc.contains("mode") && !doc["mode"].is_string()) throw ConfigError("mode", "must be a string");
   if (sw.mode != "product" && sw.mode != "zip")
-    throw ConfigError("mode", "must be \"product\" or \"zip\", not \"" + sw.mode + "\"");
+    throw ConfigError("mode", R"(must be "product" or "zip", not ")" + sw.mode + "\"");
   if (doc.contains("steady_from_strain")) {
     const auto s = doc["steady_from_strain"].value<double>();
     if (!s || !std::isfinite(*s) || *s < 0) throw ConfigError("steady_from_strain", "must be a number >= 0");

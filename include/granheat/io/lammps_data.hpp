@@ -46,17 +46,17 @@ struct LammpsDataOptions {
 };
 
 struct LammpsData {
-  Particles particles;              // lab-frame velocities from the Velocities section (else at rest)
-  LeesEdwardsCell cell;             // lengths xhi - xlo, ...; shear offset = xy (wrapped), shear rate 0
-  Vec3 origin = Vec3::Zero();       // (xlo, ylo, zlo) subtracted from the positions
-  Real tilt_xy = 0.0;               // as read (before wrapping into [0, Lx))
-  std::string title;                // first line
-  std::string atom_style;           // from "Atoms # style"; empty if the file does not say
+  Particles particles;         // lab-frame velocities from the Velocities section (else at rest)
+  LeesEdwardsCell cell;        // lengths xhi - xlo, ...; shear offset = xy (wrapped), shear rate 0
+  Vec3 origin = Vec3::Zero();  // (xlo, ylo, zlo) subtracted from the positions
+  Real tilt_xy = 0.0;          // as read (before wrapping into [0, Lx))
+  std::string title;           // first line
+  std::string atom_style;      // from "Atoms # style"; empty if the file does not say
   std::int64_t atom_types = 0;
   std::vector<std::int64_t> lammps_id;  // LAMMPS id of each grain (increasing)
   std::vector<int> type;                // LAMMPS atom type of each grain
   bool has_velocities = false;
-  bool triclinic = false;           // the file had a tilt line
+  bool triclinic = false;  // the file had a tilt line
 };
 
 // Parses the file at `path`. Throws IoError("path:line: what") on any problem.
