@@ -1,10 +1,9 @@
 // Writes the small seed files of fuzz/corpus/hdf5/:
 //   make_hdf5_seeds OUT_DIR
 // Run by hand when the output layout changes; the outputs are committed (see
-// fuzz/README.md). The first files are written by granheat's own writer, the
-// others with the HDF5 C API directly, to cover what other writers (h5py,
-// newer libhdf5 defaults) put in a file: the 1.10 "latest" format (superblock
-// v3, dense link and attribute storage), other numeric types and byte
+// fuzz/README.md). They are named *.hdf5, not *.h5, which .gitignore ignores. The first files are written by granheat's
+// own writer, the others with the HDF5 C API directly, to cover what other writers (h5py, newer libhdf5 defaults) put
+// in a file: the 1.10 "latest" format (superblock v3, dense link and attribute storage), other numeric types and byte
 // orders, fixed-length strings, compact and compressed layouts, soft, dangling
 // and external links, a link cycle, a user block.
 #include <hdf5.h>
@@ -31,7 +30,7 @@ hid_t check(hid_t id, const char* what) {
 void write_with_granheat(const std::string& dir) {
   {
     // Attributes of every kind on the root, a fixed dataset, an int dataset.
-    Hdf5File f = Hdf5File::create(dir + "/attributes_datasets.h5");
+    Hdf5File f = Hdf5File::create(dir + "/attributes_datasets.hdf5");
     f.set_attribute("/", "granheat_version", "0.1.0");
     f.set_attribute("/", "config", granheat::config_to_toml(granheat::Config{}));
     f.set_attribute("/", "kappa", 1e-3);
@@ -47,14 +46,14 @@ void write_with_granheat(const std::string& dir) {
   }
   {
     // Chunked, extendable time series as the output writer makes them.
-    Hdf5File f = Hdf5File::create(dir + "/timeseries.h5");
+    Hdf5File f = Hdf5File::create(dir + "/timeseries.hdf5");
     for (int t = 0; t < 3; ++t) {
       const double v = 0.1 * t;
       f.append_row("/timeseries/strain", std::vector<double>{v}, {});
     }
     f.set_attribute("/", "normal_stress", 1e-3);
   }
-  const Hdf5File empty = Hdf5File::create(dir + "/empty.h5");
+  const Hdf5File empty = Hdf5File::create(dir + "/empty.hdf5");
 }
 
 void scalar_attribute(hid_t obj, const char* name, hid_t type, const void* value) {
@@ -79,7 +78,7 @@ void dataset(hid_t loc, const char* name, hid_t file_type, hid_t mem_type, const
 void write_latest_format(const std::string& dir) {
   const hid_t fapl = check(H5Pcreate(H5P_FILE_ACCESS), "fapl");
   check(H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), "libver");
-  const hid_t file = check(H5Fcreate((dir + "/latest_format.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "file");
+  const hid_t file = check(H5Fcreate((dir + "/latest_format.hdf5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "file");
   const hid_t gcpl = check(H5Pcreate(H5P_GROUP_CREATE), "gcpl");
   check(H5Pset_link_phase_change(gcpl, 0, 0), "link phase change");
   check(H5Pset_attr_phase_change(gcpl, 0, 0), "attr phase change");
@@ -100,7 +99,7 @@ void write_latest_format(const std::string& dir) {
 // Types and layouts other writers use.
 void write_types_layouts(const std::string& dir) {
   const hid_t file =
-      check(H5Fcreate((dir + "/types_layouts.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "file");
+      check(H5Fcreate((dir + "/types_layouts.hdf5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "file");
   const std::vector<float> f32{1.5F, -2.5F};
   const std::vector<std::int32_t> i32{7, -8, 9};
   const std::vector<double> f64{1.0, 2.0, 3.0, 4.0};
@@ -157,7 +156,7 @@ void write_types_layouts(const std::string& dir) {
 void write_user_block(const std::string& dir) {
   const hid_t fcpl = check(H5Pcreate(H5P_FILE_CREATE), "fcpl");
   check(H5Pset_userblock(fcpl, 512), "userblock");
-  const hid_t file = check(H5Fcreate((dir + "/user_block.h5").c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT), "file");
+  const hid_t file = check(H5Fcreate((dir + "/user_block.hdf5").c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT), "file");
   const double kappa = 1e-3;
   scalar_attribute(file, "kappa", H5T_NATIVE_DOUBLE, &kappa);
   H5Fclose(file);

@@ -44,7 +44,8 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*run && restart.empty() && config_path.empty()) throw granheat::ConfigError("config", "run needs a CONFIG file or --restart CHECKPOINT");
+    if (*run && restart.empty() && config_path.empty())
+      throw granheat::ConfigError("config", "run needs a CONFIG file or --restart CHECKPOINT");
     if (*run) granheat::install_stop_handlers();
     if (*batch) {
       const granheat::Sweep sweep = granheat::load_sweep(sweep_path);

@@ -125,8 +125,7 @@ TEST(Sweep, BadSweepsNameTheProblem) {
       {kBase + "output_dir = \"o\"\nmode = \"zip\"\n[sweep]\n\"material.friction\" = [0.1, 0.2]\n"
                "\"loading.kappa\" = [1e-3]\n",
        "sweep.material.friction", "equal length"},
-      {kBase + "output_dir = \"o\"\nmode = \"cartesian\"\n[sweep]\n\"material.friction\" = [0.1]\n", "mode",
-       "product"},
+      {kBase + "output_dir = \"o\"\nmode = \"cartesian\"\n[sweep]\n\"material.friction\" = [0.1]\n", "mode", "product"},
       {kBase + "output_dir = \"o\"\nsteady_from_strain = -1\n[sweep]\n\"material.friction\" = [0.1]\n",
        "steady_from_strain", ">= 0"},
       {kBase + "output_dir = \"o\"\njobs = 3\n[sweep]\n\"material.friction\" = [0.1]\n", "jobs", "unknown"},

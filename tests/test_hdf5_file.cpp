@@ -118,8 +118,7 @@ TEST_F(Hdf5FileTest, FixedDatasetsOfSeveralShapes) {
   EXPECT_EQ(shape, Shape{});
   EXPECT_EQ(f.read_double("/vec", &shape), std::vector<double>(seq.begin(), seq.begin() + 3));
   EXPECT_EQ(shape, (Shape{3}));
-  EXPECT_EQ(f.read_double("/deep/nested/mat", &shape),
-            std::vector<double>(seq.begin(), seq.begin() + 6));
+  EXPECT_EQ(f.read_double("/deep/nested/mat", &shape), std::vector<double>(seq.begin(), seq.begin() + 6));
   EXPECT_EQ(shape, (Shape{2, 3}));
   EXPECT_EQ(f.read_double("/cube", &shape), seq);
   EXPECT_EQ(shape, (Shape{2, 3, 4}));
@@ -199,8 +198,7 @@ TEST_F(Hdf5FileTest, AppendRowScalarVectorMatrix) {
 TEST_F(Hdf5FileTest, AppendRowShapeMismatchThrows) {
   Hdf5File f = Hdf5File::create(file("mismatch.h5"));
   f.append_row("/v", std::vector<double>{1, 2, 3}, {3});
-  const std::string msg =
-      io_error_message([&] { f.append_row("/v", std::vector<double>{1, 2, 3, 4}, {4}); });
+  const std::string msg = io_error_message([&] { f.append_row("/v", std::vector<double>{1, 2, 3, 4}, {4}); });
   EXPECT_NE(msg.find("/v"), std::string::npos) << msg;
   EXPECT_THROW(f.append_row("/v", std::vector<double>{1, 2, 3}, {1, 3}), IoError);
   EXPECT_THROW(f.append_row("/v", std::vector<double>{1}, {}), IoError);
@@ -280,8 +278,7 @@ TEST_F(Hdf5FileTest, ListChildrenIsSorted) {
   f.write_dataset("/snapshots/zeta", std::vector<double>{1}, {1});
   f.append_row("/snapshots/alpha", std::vector<double>{1}, {});
   f.create_group("/empty");
-  EXPECT_EQ(f.list_children("/snapshots"),
-            (std::vector<std::string>{"000002", "000010", "alpha", "zeta"}));
+  EXPECT_EQ(f.list_children("/snapshots"), (std::vector<std::string>{"000002", "000010", "alpha", "zeta"}));
   EXPECT_EQ(f.list_children("/"), (std::vector<std::string>{"empty", "snapshots"}));
   EXPECT_TRUE(f.list_children("/empty").empty());
   const std::string msg = io_error_message([&] { f.list_children("/nope"); });
@@ -297,8 +294,7 @@ TEST_F(Hdf5FileTest, FlushedFileIsReadableWhileWriterOpen) {
   const std::string copy = file("live_copy.h5");
   Hdf5File writer = Hdf5File::create(path);
   writer.set_attribute("/", "status", std::string("running"));
-  for (int t = 0; t < 10; ++t)
-    writer.append_row("/timeseries/strain", std::vector<double>{1e-3 * t}, {});
+  for (int t = 0; t < 10; ++t) writer.append_row("/timeseries/strain", std::vector<double>{1e-3 * t}, {});
   writer.write_dataset("/snap/pos", std::vector<double>(6, 2.0), {2, 3});
   writer.flush();
   fs::copy_file(path, copy);

@@ -205,11 +205,11 @@ TEST_F(HeatFluxEndToEnd, RunWritesTheThermalDatasets) {
     return s.str();
   }();
   ASSERT_FALSE(text.empty());
-  const Config config = parse_config(text,
-                                     {"grains.count=200", "loading.strain=0.06", "output.every_strain=0.02",
-                                      "output.snapshot_every_strain=0.03", "thermal.enabled=true",
-                                      "thermal.measure_tensor=true", "output.file=\"" + file + "\""},
-                                     "default.toml");
+  const Config config = parse_config(
+      text,
+      {"grains.count=200", "loading.strain=0.06", "output.every_strain=0.02", "output.snapshot_every_strain=0.03",
+       "thermal.enabled=true", "thermal.measure_tensor=true", "output.file=\"" + file + "\""},
+      "default.toml");
   std::ostringstream log;
   const RunSummary summary = run_simulation(config, log);
   ASSERT_GT(summary.rows, 0);

@@ -8,9 +8,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
 #include <chrono>
 #include <csignal>
-#include <fcntl.h>
 
 #include <filesystem>
 #include <fstream>
@@ -30,10 +30,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kSmallRun = {
-    "grains.count=250",          "loading.strain=1.2",          "output.every_strain=0.05",
-    "output.snapshot_every_strain=0.3", "output.checkpoint_every_strain=0.4", "thermal.enabled=true",
-    "thermal.measure_tensor=true",      "preparation.compression_time=1000"};
+const std::vector<std::string> kSmallRun = {"grains.count=250",
+                                            "loading.strain=1.2",
+                                            "output.every_strain=0.05",
+                                            "output.snapshot_every_strain=0.3",
+                                            "output.checkpoint_every_strain=0.4",
+                                            "thermal.enabled=true",
+                                            "thermal.measure_tensor=true",
+                                            "preparation.compression_time=1000"};
 
 Config small_config(const fs::path& output) {
   Config c = parse_config("", kSmallRun);

@@ -244,7 +244,8 @@ TEST(ThermalConservation, SourcesInjectPowerTimesTime) {
     ExplicitThermalIntegrator explicit_integrator;
     for (int call = 0; call < 100; ++call) explicit_integrator.advance(r.state, r.net, r.x, no_advection(), 3.0);
     for (std::size_t f = 0; f < 3; ++f)
-      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end, 1e-12 * (heat_scale(r.state, f) + std::abs(power) * t_end));
+      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end,
+                  1e-12 * (heat_scale(r.state, f) + std::abs(power) * t_end));
     std::vector<Real> rate;
     conduction_rates(r.state, r.net, r.x, rate);
     for (Real q : rate) EXPECT_NEAR(q, uniform_rate, 1e-9 * std::abs(uniform_rate));
@@ -264,7 +265,8 @@ TEST(ThermalConservation, SourcesInjectPowerTimesTime) {
     SteadyThermalSolver steady;
     steady.advance(r.state, r.net, r.x, no_advection(), t_end);
     for (std::size_t f = 0; f < 3; ++f)
-      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end, 1e-13 * (heat_scale(r.state, f) + std::abs(power) * t_end));
+      EXPECT_NEAR(r.state.heat(f) - heat0[f], power * t_end,
+                  1e-13 * (heat_scale(r.state, f) + std::abs(power) * t_end));
     std::vector<Real> rate;
     conduction_rates(r.state, r.net, r.x, rate);
     for (Real q : rate) EXPECT_NEAR(q, uniform_rate, 1e-12);

@@ -84,13 +84,12 @@ TEST_P(ThermalLattice, DirectConductivityEqualsConductanceSum) {
   for (std::size_t f = 0; f < 3; ++f) EXPECT_LT(spread(sim.thermal().field(f), n), 1e-11) << "field " << f;
 }
 
-INSTANTIATE_TEST_SUITE_P(ThermalCubic, ThermalLattice,
-                         ::testing::Values(LatticeCase{"SimpleCubic", thermal_test::simple_cubic, 4, 3.0, 1.0},
-                                           LatticeCase{"BodyCentredCubic", thermal_test::body_centred_cubic, 3, 4.0,
-                                                       std::sqrt(3.0)},
-                                           LatticeCase{"FaceCentredCubic", thermal_test::face_centred_cubic, 3, 6.0,
-                                                       2.0 * std::sqrt(2.0)}),
-                         [](const auto& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    ThermalCubic, ThermalLattice,
+    ::testing::Values(LatticeCase{"SimpleCubic", thermal_test::simple_cubic, 4, 3.0, 1.0},
+                      LatticeCase{"BodyCentredCubic", thermal_test::body_centred_cubic, 3, 4.0, std::sqrt(3.0)},
+                      LatticeCase{"FaceCentredCubic", thermal_test::face_centred_cubic, 3, 6.0, 2.0 * std::sqrt(2.0)}),
+    [](const auto& info) { return std::string(info.param.name); });
 
 TEST(ThermalLatticeSimpleCubic, ConductivityIsTwoKsAOverD) {
   const Real d = 1.0, dn = 0.004, ks = 1.0;
@@ -192,8 +191,9 @@ TEST(ThermalLeesEdwards, DirectConductivityDependsOnlyOnThePeriodicStructure) {
     }
     EXPECT_LT(relative(contact_sums_k(sim), k_sum0), 1e-12) << "offset + " << m << " Lx0";
     const ThermalMeasurement k = steady_measure(sim);
-    EXPECT_LT(relative(k.k_direct, k0.k_direct), 1e-10) << "offset + " << m << " Lx0\n" << k.k_direct << "\n"
-                                                         << k0.k_direct;
+    EXPECT_LT(relative(k.k_direct, k0.k_direct), 1e-10) << "offset + " << m << " Lx0\n"
+                                                        << k.k_direct << "\n"
+                                                        << k0.k_direct;
   }
 
   // Rigid translation, with every grain wrapped back into the cell.
@@ -270,9 +270,8 @@ TEST(ThermalJammedPacking, SteadyDirectConductivityObeysTheMinimumDissipationBou
   for (std::size_t f = 0; f < 3; ++f)
     EXPECT_NEAR(thermal_test::dissipation(s, net, f, sim.cell().volume()), k(f, f), 1e-10 * k(f, f));
   std::cout << "[ jammed  ] " << n << " grains, " << net.size() << " contacts, " << clusters << " clusters ("
-            << isolated << " grains without contacts); eigenvalues k_direct " << eig_direct.transpose()
-            << ", k_sum " << eig_sum.transpose() << "; G.k_direct.G / G.k_sum.G in [" << lo << ", " << hi
-            << "]\n";
+            << isolated << " grains without contacts); eigenvalues k_direct " << eig_direct.transpose() << ", k_sum "
+            << eig_sum.transpose() << "; G.k_direct.G / G.k_sum.G in [" << lo << ", " << hi << "]\n";
 }
 
 // From the uniform initial temperature, CVODE and explicit over a long
@@ -403,9 +402,9 @@ TEST(ThermalStiff, TinyCapacitiesAreStiffForExplicitButNotForCvode) {
     const Real first_order = 0.5 * lambda * lambda * h * t * amplitude;
     EXPECT_LT(worst, 10 * first_order + 1e-9);  // + CVODE's own error at rtol 1e-10
     std::cout << "[ stiff   ] stable step " << stable << " (normal " << stable_normal << "); to t = " << t_long
-              << " cvode " << cvode_steps << " steps vs t / stable = " << t_long / stable
-              << "; explicit " << automatic.stats().max_substeps << " sub-steps per call of " << dt
-              << ", max |explicit - cvode| " << worst << " (first-order estimate " << first_order << ")\n";
+              << " cvode " << cvode_steps << " steps vs t / stable = " << t_long / stable << "; explicit "
+              << automatic.stats().max_substeps << " sub-steps per call of " << dt << ", max |explicit - cvode| "
+              << worst << " (first-order estimate " << first_order << ")\n";
   }
 }
 

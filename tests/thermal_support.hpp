@@ -160,8 +160,8 @@ inline Lattice body_centred_cubic(int n, Real d, Real dn) {
   return cubic_lattice(n, {Vec3::Zero(), Vec3::Constant(0.5)}, std::sqrt(3.0) / 2.0, d, dn);
 }
 inline Lattice face_centred_cubic(int n, Real d, Real dn) {
-  return cubic_lattice(n, {Vec3::Zero(), Vec3(0.5, 0.5, 0), Vec3(0.5, 0, 0.5), Vec3(0, 0.5, 0.5)},
-                       1.0 / std::sqrt(2.0), d, dn);
+  return cubic_lattice(n, {Vec3::Zero(), Vec3(0.5, 0.5, 0), Vec3(0.5, 0, 0.5), Vec3(0, 0.5, 0.5)}, 1.0 / std::sqrt(2.0),
+                       d, dn);
 }
 
 // k_sum through the ContactSums observer of one contact pass (dt = 0: the

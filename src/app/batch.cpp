@@ -7,13 +7,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
-#include <limits>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <thread>
@@ -39,7 +39,9 @@ std::string self_executable() {
   return p.string();
 }
 
-std::string log_path(const SweepRun& run) { return fs::path(run.config.output.file).replace_extension(".log").string(); }
+std::string log_path(const SweepRun& run) {
+  return fs::path(run.config.output.file).replace_extension(".log").string();
+}
 
 // Last "granheat: ..." line of a run's log: its error message.
 std::string error_from_log(const std::string& path) {
@@ -114,8 +116,10 @@ std::pair<int, int> parse_shard(const std::string& text) {
   int i = -1, n = -1;
   char tail = 0;
   if (std::sscanf(text.c_str(), "%d/%d%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n)
-    throw ConfigError("--shard", "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/"
-                                 "$SLURM_ARRAY_TASK_COUNT), got '" + text + "'");
+    throw ConfigError("--shard",
+                      "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/"
+                      "$SLURM_ARRAY_TASK_COUNT), got '" +
+                          text + "'");
   return {i, n};
 }
 
@@ -168,9 +172,9 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
                                         "'): pass --resume to continue the sweep or --overwrite to rerun them");
 
   const std::size_t total = queue.size();
-  log << "batch " << sweep.path << ": " << sweep.runs.size() << " runs in the sweep, " << total
-      << " to run in shard " << options.shard_index << "/" << options.shard_count << " (" << report.skipped
-      << " complete, skipped), " << options.jobs << " at a time -> " << sweep.output_dir << "\n"
+  log << "batch " << sweep.path << ": " << sweep.runs.size() << " runs in the sweep, " << total << " to run in shard "
+      << options.shard_index << "/" << options.shard_count << " (" << report.skipped << " complete, skipped), "
+      << options.jobs << " at a time -> " << sweep.output_dir << "\n"
       << std::flush;
   const auto start = std::chrono::steady_clock::now();
   std::map<pid_t, const SweepRun*> running;
@@ -213,8 +217,8 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
       what = "interrupted (resume with --resume)";
     } else {
       ++report.failed;
-      const std::string error = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
-                                                    : error_from_log(log_path(*run));
+      const std::string error =
+          WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) : error_from_log(log_path(*run));
       report.failures.emplace_back(run->name, error);
       what = "FAILED: " + error;
     }
@@ -223,8 +227,8 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
     std::snprintf(line, sizeof line, "  [%zu/%zu, %.0f s, eta %.0f s] ", done, total, elapsed, eta);
     log << line << run->name << ": " << what << "\n" << std::flush;
   }
-  log << "batch: " << report.complete << " complete, " << report.skipped << " skipped, " << report.failed
-      << " failed, " << report.interrupted << " interrupted\n";
+  log << "batch: " << report.complete << " complete, " << report.skipped << " skipped, " << report.failed << " failed, "
+      << report.interrupted << " interrupted\n";
   for (const auto& [name, error] : report.failures) log << "  failed: " << name << ": " << error << "\n";
   return report;
 }
@@ -333,8 +337,8 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     h5.write_dataset("/stderr/" + c, err, {n});
   }
   h5.flush();
-  log << "summary: " << (dir / "summary.csv").string() << ", " << (dir / "summary.h5").string() << " ("
-      << rows.size() << " runs, " << columns.size() << " quantities)\n";
+  log << "summary: " << (dir / "summary.csv").string() << ", " << (dir / "summary.h5").string() << " (" << rows.size()
+      << " runs, " << columns.size() << " quantities)\n";
 }
 
 }  // namespace granheat

@@ -25,9 +25,7 @@ std::string format(const char* fmt, auto... args) {
   return buf;
 }
 
-long steps_for(double strain, double strain_per_step) {
-  return std::max(1L, std::lround(strain / strain_per_step));
-}
+long steps_for(double strain, double strain_per_step) { return std::max(1L, std::lround(strain / strain_per_step)); }
 
 }  // namespace
 
@@ -46,8 +44,9 @@ std::string describe(const Config& config) {
   if (config.thermal.enabled) {
     const ThermalConfig& t = config.thermal;
     s << format("thermal: %s integrator, time scale %g (factor on c_p), %s\n", t.integrator.c_str(), t.time_scale,
-                t.measure_tensor ? "three gradient fields (k_direct tensor)"
-                                 : format("gradient [%g, %g, %g]", t.gradient[0], t.gradient[1], t.gradient[2]).c_str());
+                t.measure_tensor
+                    ? "three gradient fields (k_direct tensor)"
+                    : format("gradient [%g, %g, %g]", t.gradient[0], t.gradient[1], t.gradient[2]).c_str());
   }
   if (d.shear_rate > 0)
     s << format("shear steps %ld\n", std::lround(config.loading.strain / (d.shear_rate * d.time_step)));
@@ -160,8 +159,8 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   out.flush();
 
   log << format("done: %ld shear steps, %ld rows, %ld snapshots, %ld list builds, wall %.1f s (shear %.1f s)\n",
-                summary.shear_steps, summary.rows, summary.snapshots, sim.neighbors().builds(),
-                summary.wall_seconds, shear_wall);
+                summary.shear_steps, summary.rows, summary.snapshots, sim.neighbors().builds(), summary.wall_seconds,
+                shear_wall);
   log << format("performance: %.3f us per grain-step, %.3g grain-steps/s\n", summary.microseconds_per_grain_step,
                 shear_wall > 0 ? grain_steps / shear_wall : 0.0);
   if (ThermalIntegrator* thermal = sim.thermal_integrator()) {
@@ -169,8 +168,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
     log << format("thermal (%s): %ld calls, %ld steps, %ld rhs evaluations, %ld jacobians", thermal->name().c_str(),
                   st.calls, st.steps, st.rhs_evaluations, st.jacobian_evaluations);
     if (st.max_substeps > 0)
-      log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps,
-                    st.min_stable_step);
+      log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps, st.min_stable_step);
     log << "\n";
   }
   const double total = sim.timers().total();

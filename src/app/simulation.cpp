@@ -163,9 +163,9 @@ void Simulation::advance_thermal(Real dt) {
     }
   }
   if (h.ambient_cycle_amplitude > 0)
-    thermal_.ambient_temperature = config_.thermal.ambient_temperature +
-                                   h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ /
-                                                                        h.ambient_cycle_period);
+    thermal_.ambient_temperature =
+        config_.thermal.ambient_temperature +
+        h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ / h.ambient_cycle_period);
   for (std::size_t i = 0; i < particles_.size(); ++i) {
     peculiar_velocity_[i] = particles_.velocity[i];
     peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
@@ -196,7 +196,8 @@ ThermalMeasurement Simulation::measure_thermal() const {
     const std::vector<char> conducting = conducting_grains(network_, particles_.size());
     for (std::size_t i = 0; i < particles_.size(); ++i) {
       if (conducting[i] == 0) continue;
-      const auto b = std::min(bins - 1, static_cast<std::size_t>(particles_.position[i].y() / ly * static_cast<Real>(bins)));
+      const auto b =
+          std::min(bins - 1, static_cast<std::size_t>(particles_.position[i].y() / ly * static_cast<Real>(bins)));
       sum[b] += thermal_.temperature(0, i, particles_.position[i]);
       count[b] += 1.0;
     }
@@ -220,8 +221,7 @@ void Simulation::rebuild_neighbors() {
 void Simulation::move_cell(Real dt) {
   const Vec3 L = cell_.lengths();
   switch (phase_) {
-    case SimulationPhase::Static:
-      return;
+    case SimulationPhase::Static: return;
     case SimulationPhase::Compression: {
       // Isotropic strain rate, slowing down as the pressure nears the target.
       const Real miss = std::clamp(1.0 - last_pressure_ / control_.target, -1.0, 1.0);

@@ -33,8 +33,7 @@ class Handle {
  public:
   using Closer = herr_t (*)(hid_t);
   Handle(hid_t id, Closer close) : id_(id), close_(close) {}
-  Handle(Handle&& other) noexcept
-      : id_(std::exchange(other.id_, H5I_INVALID_HID)), close_(other.close_) {}
+  Handle(Handle&& other) noexcept : id_(std::exchange(other.id_, H5I_INVALID_HID)), close_(other.close_) {}
   Handle& operator=(Handle&&) = delete;  // not needed; keeps ownership simple
   ~Handle() {
     if (id_ >= 0) close_(id_);
@@ -68,9 +67,7 @@ herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* out) {
   throw IoError(what + ": " + (reason.empty() ? "HDF5 error" : reason));
 }
 
-std::string in_file(const std::string& object, const std::string& file) {
-  return "'" + object + "' in '" + file + "'";
-}
+std::string in_file(const std::string& object, const std::string& file) { return "'" + object + "' in '" + file + "'"; }
 
 // Library settings made before every create / open (idempotent and cheap;
 // the error stack is per thread in thread-safe builds, so this is not done
@@ -191,46 +188,40 @@ bool object_exists(hid_t file, const std::string& path) {
   // H5Lexists requires every intermediate group to exist, so walk the path
   // one component at a time. A prefix that is a dataset makes H5Lexists fail
   // (negative), which also means "does not exist".
-  for (std::size_t pos = path.find('/', 1); pos != std::string::npos;
-       pos = path.find('/', pos + 1)) {
+  for (std::size_t pos = path.find('/', 1); pos != std::string::npos; pos = path.find('/', pos + 1)) {
     if (H5Lexists(file, path.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
   }
   // H5Oexists_by_name also rejects dangling soft links.
-  return H5Lexists(file, path.c_str(), H5P_DEFAULT) > 0 &&
-         H5Oexists_by_name(file, path.c_str(), H5P_DEFAULT) > 0;
+  return H5Lexists(file, path.c_str(), H5P_DEFAULT) > 0 && H5Oexists_by_name(file, path.c_str(), H5P_DEFAULT) > 0;
 }
 
 // Link-creation properties that create missing intermediate groups.
 Handle intermediate_groups_lcpl() {
   Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-  if (!lcpl.valid() || H5Pset_create_intermediate_group(lcpl.get(), 1) < 0)
-    fail("cannot create HDF5 link properties");
+  if (!lcpl.valid() || H5Pset_create_intermediate_group(lcpl.get(), 1) < 0) fail("cannot create HDF5 link properties");
   return lcpl;
 }
 
 // Opens the group or dataset at `path`; a clear "not found" error if absent.
 Handle open_object(hid_t file, const std::string& file_path, const std::string& path) {
-  if (!object_exists(file, path))
-    throw IoError("object " + in_file(path, file_path) + " not found");
+  if (!object_exists(file, path)) throw IoError("object " + in_file(path, file_path) + " not found");
   Handle obj(H5Oopen(file, path.c_str(), H5P_DEFAULT), H5Oclose);
   if (!obj.valid()) fail("cannot open object " + in_file(path, file_path));
   return obj;
 }
 
 Handle open_dataset(hid_t file, const std::string& file_path, const std::string& path) {
-  if (!object_exists(file, path))
-    throw IoError("dataset " + in_file(path, file_path) + " not found");
+  if (!object_exists(file, path)) throw IoError("dataset " + in_file(path, file_path) + " not found");
   Handle obj = open_object(file, file_path, path);
-  if (H5Iget_type(obj.get()) != H5I_DATASET)
-    throw IoError("object " + in_file(path, file_path) + " is not a dataset");
+  if (H5Iget_type(obj.get()) != H5I_DATASET) throw IoError("object " + in_file(path, file_path) + " is not a dataset");
   return obj;
 }
 
 // Rank 0 is a scalar dataspace; H5Screate_simple needs rank >= 1.
 Handle make_space(const std::vector<hsize_t>& dims, const hsize_t* maxdims = nullptr) {
-  Handle space(dims.empty() ? H5Screate(H5S_SCALAR)
-                            : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims),
-               H5Sclose);
+  Handle space(
+      dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims),
+      H5Sclose);
   if (!space.valid()) fail("cannot create HDF5 dataspace");
   return space;
 }
@@ -258,28 +249,24 @@ std::vector<hsize_t> extents(hid_t space, const std::string& what) {
   const int rank = H5Sget_simple_extent_ndims(space);
   if (rank < 0) fail("cannot read the shape of " + what);
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  if (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0)
-    fail("cannot read the shape of " + what);
+  if (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0) fail("cannot read the shape of " + what);
   return dims;
 }
 
 void require_class(hid_t type, H5T_class_t expected, const std::string& what) {
   const H5T_class_t actual = H5Tget_class(type);
   if (actual != expected) {
-    const char* name = expected == H5T_FLOAT     ? "floating-point"
-                       : expected == H5T_INTEGER ? "integer"
-                                                 : "string";
+    const char* name = expected == H5T_FLOAT ? "floating-point" : expected == H5T_INTEGER ? "integer" : "string";
     throw IoError(what + " is not " + name);
   }
 }
 
-void write_fixed(hid_t file, const std::string& file_path, const std::string& path,
-                 const void* data, std::size_t size, const std::vector<std::uint64_t>& shape,
-                 hid_t file_type, hid_t mem_type) {
+void write_fixed(hid_t file, const std::string& file_path, const std::string& path, const void* data, std::size_t size,
+                 const std::vector<std::uint64_t>& shape, hid_t file_type, hid_t mem_type) {
   const std::string where = "dataset " + in_file(path, file_path);
   if (product(shape) != size)
-    throw IoError("cannot write " + where + ": shape " + shape_string(to_hsize(shape)) +
-                  " does not hold " + std::to_string(size) + " values");
+    throw IoError("cannot write " + where + ": shape " + shape_string(to_hsize(shape)) + " does not hold " +
+                  std::to_string(size) + " values");
   if (object_exists(file, path)) {
     // Replace rather than fail, so re-writing a result is idempotent. (HDF5
     // does not reclaim the old storage; acceptable for small fixed datasets.)
@@ -290,9 +277,7 @@ void write_fixed(hid_t file, const std::string& file_path, const std::string& pa
   // write is issued; h5py then reads e.g. shape (0, 3).
   Handle space = make_space(to_hsize(shape));
   Handle lcpl = intermediate_groups_lcpl();
-  Handle dset(H5Dcreate2(file, path.c_str(), file_type, space.get(), lcpl.get(), H5P_DEFAULT,
-                         H5P_DEFAULT),
-              H5Dclose);
+  Handle dset(H5Dcreate2(file, path.c_str(), file_type, space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
   if (!dset.valid()) fail("cannot create " + where);
   if (size > 0 && H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     fail("cannot write " + where);
@@ -362,8 +347,8 @@ std::size_t checked_size(hid_t file, hid_t dset, hid_t type, const std::vector<h
 }
 
 template <class T>
-std::vector<T> read_all(hid_t file, const std::string& file_path, const std::string& path,
-                        H5T_class_t expected, hid_t mem_type, std::vector<std::uint64_t>* shape) {
+std::vector<T> read_all(hid_t file, const std::string& file_path, const std::string& path, H5T_class_t expected,
+                        hid_t mem_type, std::vector<std::uint64_t>* shape) {
   const std::string where = "dataset " + in_file(path, file_path);
   Handle dset = open_dataset(file, file_path, path);
   Handle type(H5Dget_type(dset.get()), H5Tclose);
@@ -382,8 +367,8 @@ std::vector<T> read_all(hid_t file, const std::string& file_path, const std::str
 }
 
 // Opens an attribute that must exist and hold exactly one value.
-Handle open_attribute(hid_t file, const std::string& file_path, const std::string& object_path,
-                      const std::string& name, const std::string& where) {
+Handle open_attribute(hid_t file, const std::string& file_path, const std::string& object_path, const std::string& name,
+                      const std::string& where) {
   Handle obj = open_object(file, file_path, object_path);
   const htri_t found = H5Aexists(obj.get(), name.c_str());
   if (found < 0) fail("cannot look up " + where);
@@ -391,13 +376,11 @@ Handle open_attribute(hid_t file, const std::string& file_path, const std::strin
   Handle attr(H5Aopen(obj.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!attr.valid()) fail("cannot open " + where);
   Handle space(H5Aget_space(attr.get()), H5Sclose);
-  if (!space.valid() || H5Sget_simple_extent_npoints(space.get()) != 1)
-    throw IoError(where + " is not a single value");
+  if (!space.valid() || H5Sget_simple_extent_npoints(space.get()) != 1) throw IoError(where + " is not a single value");
   return attr;
 }
 
-std::string attribute_where(const std::string& object_path, const std::string& name,
-                            const std::string& file_path) {
+std::string attribute_where(const std::string& object_path, const std::string& name, const std::string& file_path) {
   return "attribute '" + name + "' on " + in_file(object_path, file_path);
 }
 
@@ -416,17 +399,15 @@ T read_scalar_attribute(hid_t file, const std::string& file_path, const std::str
 }
 
 // Creates (replacing any existing one) a scalar attribute and writes `value`.
-void write_scalar_attribute(hid_t file, const std::string& file_path,
-                            const std::string& object_path, const std::string& name,
-                            hid_t file_type, hid_t mem_type, const void* value) {
+void write_scalar_attribute(hid_t file, const std::string& file_path, const std::string& object_path,
+                            const std::string& name, hid_t file_type, hid_t mem_type, const void* value) {
   const std::string where = attribute_where(object_path, name, file_path);
   Handle obj = open_object(file, file_path, object_path);
   const htri_t found = H5Aexists(obj.get(), name.c_str());
   if (found < 0) fail("cannot look up " + where);
   if (found > 0 && H5Adelete(obj.get(), name.c_str()) < 0) fail("cannot replace " + where);
   Handle space = make_space({});
-  Handle attr(H5Acreate2(obj.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-              H5Aclose);
+  Handle attr(H5Acreate2(obj.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (!attr.valid()) fail("cannot create " + where);
   if (H5Awrite(attr.get(), mem_type, value) < 0) fail("cannot write " + where);
 }
@@ -491,9 +472,7 @@ Hdf5File::~Hdf5File() {
   if (file_ >= 0) H5Fclose(file_);
 }
 
-bool Hdf5File::exists(const std::string& object_path) const {
-  return object_exists(file_, object_path);
-}
+bool Hdf5File::exists(const std::string& object_path) const { return object_exists(file_, object_path); }
 
 void Hdf5File::create_group(const std::string& group_path) {
   const std::string where = "group " + in_file(group_path, path_);
@@ -503,8 +482,7 @@ void Hdf5File::create_group(const std::string& group_path) {
     return;
   }
   Handle lcpl = intermediate_groups_lcpl();
-  Handle group(H5Gcreate2(file_, group_path.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT),
-               H5Gclose);
+  Handle group(H5Gcreate2(file_, group_path.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
   if (!group.valid()) fail("cannot create " + where);
 }
 
@@ -518,7 +496,8 @@ std::vector<std::string> Hdf5File::list_children(const std::string& group_path) 
   // Every link and every name takes space in the file: larger counts or
   // lengths come from a corrupt file and must not size an allocation.
   const std::uint64_t bytes = file_size(file_, where);
-  if (info.nlinks > bytes) throw IoError("cannot list " + where + ": corrupt link count " + std::to_string(info.nlinks));
+  if (info.nlinks > bytes)
+    throw IoError("cannot list " + where + ": corrupt link count " + std::to_string(info.nlinks));
   std::vector<std::string> names;
   names.reserve(std::min<hsize_t>(info.nlinks, 1024));
   // One pass in native order, sorted here. (H5Lget_name_by_idx in name order
@@ -529,43 +508,33 @@ std::vector<std::string> Hdf5File::list_children(const std::string& group_path) 
   return names;
 }
 
-void Hdf5File::set_attribute(const std::string& object_path, const std::string& name,
-                             double value) {
-  write_scalar_attribute(file_, path_, object_path, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
-                         &value);
+void Hdf5File::set_attribute(const std::string& object_path, const std::string& name, double value) {
+  write_scalar_attribute(file_, path_, object_path, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value);
 }
 
-void Hdf5File::set_attribute(const std::string& object_path, const std::string& name,
-                             std::int64_t value) {
-  write_scalar_attribute(file_, path_, object_path, name, H5T_STD_I64LE, H5T_NATIVE_INT64,
-                         &value);
+void Hdf5File::set_attribute(const std::string& object_path, const std::string& name, std::int64_t value) {
+  write_scalar_attribute(file_, path_, object_path, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &value);
 }
 
 // Variable-length UTF-8: h5py returns str (fixed-length would come back as
 // bytes). The value is a C string, so it ends at an embedded NUL.
-void Hdf5File::set_attribute(const std::string& object_path, const std::string& name,
-                             const std::string& value) {
+void Hdf5File::set_attribute(const std::string& object_path, const std::string& name, const std::string& value) {
   Handle type = string_type(H5T_VARIABLE, H5T_CSET_UTF8);
   const char* text = value.c_str();
   write_scalar_attribute(file_, path_, object_path, name, type.get(), type.get(), &text);
 }
 
-double Hdf5File::read_attribute_double(const std::string& object_path,
-                                       const std::string& name) const {
-  return read_scalar_attribute<double>(file_, path_, object_path, name, H5T_FLOAT,
-                                       H5T_NATIVE_DOUBLE);
+double Hdf5File::read_attribute_double(const std::string& object_path, const std::string& name) const {
+  return read_scalar_attribute<double>(file_, path_, object_path, name, H5T_FLOAT, H5T_NATIVE_DOUBLE);
 }
 
-std::int64_t Hdf5File::read_attribute_int(const std::string& object_path,
-                                          const std::string& name) const {
-  return read_scalar_attribute<std::int64_t>(file_, path_, object_path, name, H5T_INTEGER,
-                                             H5T_NATIVE_INT64);
+std::int64_t Hdf5File::read_attribute_int(const std::string& object_path, const std::string& name) const {
+  return read_scalar_attribute<std::int64_t>(file_, path_, object_path, name, H5T_INTEGER, H5T_NATIVE_INT64);
 }
 
 // Accepts variable-length strings (ours, h5py's default) and fixed-length
 // ones (numpy bytes_, Fortran/C writers).
-std::string Hdf5File::read_attribute_string(const std::string& object_path,
-                                            const std::string& name) const {
+std::string Hdf5File::read_attribute_string(const std::string& object_path, const std::string& name) const {
   const std::string where = attribute_where(object_path, name, path_);
   Handle attr = open_attribute(file_, path_, object_path, name, where);
   Handle stored(H5Aget_type(attr.get()), H5Tclose);
@@ -600,14 +569,12 @@ std::string Hdf5File::read_attribute_string(const std::string& object_path,
 
 void Hdf5File::write_dataset(const std::string& path, std::span<const double> data,
                              const std::vector<std::uint64_t>& shape) {
-  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_IEEE_F64LE,
-              H5T_NATIVE_DOUBLE);
+  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
 }
 
 void Hdf5File::write_dataset(const std::string& path, std::span<const std::int64_t> data,
                              const std::vector<std::uint64_t>& shape) {
-  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_STD_I64LE,
-              H5T_NATIVE_INT64);
+  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_STD_I64LE, H5T_NATIVE_INT64);
 }
 
 void Hdf5File::append_row(const std::string& path, std::span<const double> row,
@@ -615,12 +582,11 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
   const std::string where = "dataset " + in_file(path, path_);
   const std::vector<hsize_t> row_dims = to_hsize(row_shape);
   if (product(row_shape) != row.size())
-    throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) +
-                  " does not hold " + std::to_string(row.size()) + " values");
+    throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) + " does not hold " +
+                  std::to_string(row.size()) + " values");
   // Chunk extents must be positive, so a row with a zero extent cannot be stored.
   if (std::find(row_dims.begin(), row_dims.end(), hsize_t{0}) != row_dims.end())
-    throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) +
-                  " has a zero extent");
+    throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) + " has a zero extent");
 
   std::vector<hsize_t> dims{0};  // (T, row_shape...)
   dims.insert(dims.end(), row_dims.begin(), row_dims.end());
@@ -636,8 +602,7 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
     if (!dcpl.valid() || H5Pset_chunk(dcpl.get(), static_cast<int>(rank), chunk.data()) < 0)
       fail("cannot set up chunking for " + where);
     Handle lcpl = intermediate_groups_lcpl();
-    Handle created(H5Dcreate2(file_, path.c_str(), H5T_IEEE_F64LE, space.get(), lcpl.get(),
-                              dcpl.get(), H5P_DEFAULT),
+    Handle created(H5Dcreate2(file_, path.c_str(), H5T_IEEE_F64LE, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT),
                    H5Dclose);
     if (!created.valid()) fail("cannot create " + where);
   }
@@ -654,10 +619,8 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
       throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) +
                     " does not match the dataset shape " + shape_string(stored));
     std::vector<hsize_t> maxdims(rank);
-    if (H5Sget_simple_extent_dims(space.get(), nullptr, maxdims.data()) < 0)
-      fail("cannot read the shape of " + where);
-    if (maxdims[0] != H5S_UNLIMITED)
-      throw IoError("cannot append to " + where + ": it is not extendable");
+    if (H5Sget_simple_extent_dims(space.get(), nullptr, maxdims.data()) < 0) fail("cannot read the shape of " + where);
+    if (maxdims[0] != H5S_UNLIMITED) throw IoError("cannot append to " + where + ": it is not extendable");
     dims[0] = stored[0];
   }
 
@@ -669,22 +632,19 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
   Handle file_space(H5Dget_space(dset.get()), H5Sclose);
   std::vector<hsize_t> count = dims;
   count[0] = 1;
-  if (!file_space.valid() || H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(),
-                                                 nullptr, count.data(), nullptr) < 0)
+  if (!file_space.valid() ||
+      H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0)
     fail("cannot select the new row of " + where);
   Handle mem_space = make_space({static_cast<hsize_t>(row.size())});
-  if (H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT,
-               row.data()) < 0)
+  if (H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT, row.data()) < 0)
     fail("cannot append to " + where);
 }
 
-std::vector<double> Hdf5File::read_double(const std::string& path,
-                                          std::vector<std::uint64_t>* shape) const {
+std::vector<double> Hdf5File::read_double(const std::string& path, std::vector<std::uint64_t>* shape) const {
   return read_all<double>(file_, path_, path, H5T_FLOAT, H5T_NATIVE_DOUBLE, shape);
 }
 
-std::vector<std::int64_t> Hdf5File::read_int(const std::string& path,
-                                             std::vector<std::uint64_t>* shape) const {
+std::vector<std::int64_t> Hdf5File::read_int(const std::string& path, std::vector<std::uint64_t>* shape) const {
   return read_all<std::int64_t>(file_, path_, path, H5T_INTEGER, H5T_NATIVE_INT64, shape);
 }
 
@@ -709,8 +669,7 @@ void Hdf5File::truncate_rows(const std::string& path, std::uint64_t rows) {
 
 void Hdf5File::remove(const std::string& object_path) {
   if (!object_exists(file_, object_path)) return;
-  if (H5Ldelete(file_, object_path.c_str(), H5P_DEFAULT) < 0)
-    fail("cannot remove " + in_file(object_path, path_));
+  if (H5Ldelete(file_, object_path.c_str(), H5P_DEFAULT) < 0) fail("cannot remove " + in_file(object_path, path_));
 }
 
 void Hdf5File::flush() {

@@ -117,8 +117,7 @@ Real NeighborList::max_growth(const Particles& p) const {
   return g;
 }
 
-bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear,
-                                 Real growth) const {
+bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear, Real growth) const {
   if (position_at_build_.size() != p.size()) return true;
   const Vec3& L = cell.lengths();
   const Real d_gamma = (total_shear - shear_at_build_) / L.y();

@@ -110,8 +110,8 @@ struct Range {
   }
   std::string describe() const {
     if (lo && hi) {
-      return "in " + std::string(lo->open ? "(" : "[") + format_number(lo->value) + ", " +
-             format_number(hi->value) + (hi->open ? ")" : "]");
+      return "in " + std::string(lo->open ? "(" : "[") + format_number(lo->value) + ", " + format_number(hi->value) +
+             (hi->open ? ")" : "]");
     }
     if (lo) return (lo->open ? "> " : ">= ") + format_number(lo->value);
     if (hi) return (hi->open ? "< " : "<= ") + format_number(hi->value);
@@ -171,13 +171,11 @@ std::string read_string(const toml::node& node, const std::string& key) {
   return s->get();
 }
 
-std::array<double, 3> read_vec3(const toml::node& node, const std::string& key,
-                                const Range& range) {
+std::array<double, 3> read_vec3(const toml::node& node, const std::string& key, const Range& range) {
   const auto* a = node.as_array();
   if (!a) throw ConfigError(key, "expected an array of 3 numbers, got " + type_name(node));
   if (a->size() != 3) {
-    throw ConfigError(key,
-                      "expected an array of 3 numbers, got " + std::to_string(a->size()) + " entries");
+    throw ConfigError(key, "expected an array of 3 numbers, got " + std::to_string(a->size()) + " entries");
   }
   std::array<double, 3> v{};
   for (std::size_t k = 0; k < 3; ++k) {
@@ -228,18 +226,14 @@ struct Field {
 template <class Get>
 Field real(std::string_view section, std::string_view name, Get get, Range range) {
   return {section, name,
-          [get, range](Config& c, const toml::node& n, const std::string& key) {
-            get(c) = read_real(n, key, range);
-          },
+          [get, range](Config& c, const toml::node& n, const std::string& key) { get(c) = read_real(n, key, range); },
           [get](const Config& c) -> std::optional<std::string> { return toml_float(get(c)); }};
 }
 
 template <class Get>
 Field optional_real(std::string_view section, std::string_view name, Get get, Range range) {
   return {section, name,
-          [get, range](Config& c, const toml::node& n, const std::string& key) {
-            get(c) = read_real(n, key, range);
-          },
+          [get, range](Config& c, const toml::node& n, const std::string& key) { get(c) = read_real(n, key, range); },
           [get](const Config& c) -> std::optional<std::string> {
             if (!get(c)) return std::nullopt;
             return toml_float(*get(c));
@@ -252,8 +246,7 @@ Field integer(std::string_view section, std::string_view name, Get get, Range ra
           [get, range](Config& c, const toml::node& n, const std::string& key) {
             using T = std::remove_reference_t<decltype(get(c))>;
             const std::int64_t v = read_integer(n, key, range);
-            if (std::cmp_greater(v, std::numeric_limits<T>::max()) ||
-                std::cmp_less(v, std::numeric_limits<T>::min())) {
+            if (std::cmp_greater(v, std::numeric_limits<T>::max()) || std::cmp_less(v, std::numeric_limits<T>::min())) {
               throw ConfigError(key, "value " + std::to_string(v) + " is out of range");
             }
             get(c) = static_cast<T>(v);
@@ -263,13 +256,8 @@ Field integer(std::string_view section, std::string_view name, Get get, Range ra
 
 template <class Get>
 Field boolean(std::string_view section, std::string_view name, Get get) {
-  return {section, name,
-          [get](Config& c, const toml::node& n, const std::string& key) {
-            get(c) = read_bool(n, key);
-          },
-          [get](const Config& c) -> std::optional<std::string> {
-            return get(c) ? "true" : "false";
-          }};
+  return {section, name, [get](Config& c, const toml::node& n, const std::string& key) { get(c) = read_bool(n, key); },
+          [get](const Config& c) -> std::optional<std::string> { return get(c) ? "true" : "false"; }};
 }
 
 template <class Get>
@@ -286,9 +274,7 @@ Field string(std::string_view section, std::string_view name, Get get, const Str
 template <class Get>
 Field vec3(std::string_view section, std::string_view name, Get get, Range range) {
   return {section, name,
-          [get, range](Config& c, const toml::node& n, const std::string& key) {
-            get(c) = read_vec3(n, key, range);
-          },
+          [get, range](Config& c, const toml::node& n, const std::string& key) { get(c) = read_vec3(n, key, range); },
           [get](const Config& c) -> std::optional<std::string> {
             const auto& v = get(c);
             return "[" + toml_float(v[0]) + ", " + toml_float(v[1]) + ", " + toml_float(v[2]) + "]";
@@ -297,7 +283,8 @@ Field vec3(std::string_view section, std::string_view name, Get get, Range range
 
 // Section name, key name and member accessor from one spelling, so that they
 // cannot disagree.
-#define GH_FIELD(sec, name) #sec, #name, [](auto& c) -> auto& { return c.sec.name; }
+#define GH_FIELD(sec, name) \
+#sec, #name, [](auto& c) -> auto& { return c.sec.name; }
 
 const std::vector<Field>& schema() {
   static const std::vector<Field> fields = {
@@ -422,16 +409,15 @@ std::string printable(std::string_view s) {
   return quoted.substr(1, quoted.size() - 2);
 }
 
-[[noreturn]] void unknown_key(std::string_view section, std::string_view name,
-                              const std::string& context = "") {
-  throw ConfigError(printable(section) + "." + printable(name),
-                    "unknown key '" + printable(name) + "' in [" + printable(section) + "]" +
-                        context + " (known keys: " + list_keys(section) + ")");
+[[noreturn]] void unknown_key(std::string_view section, std::string_view name, const std::string& context = "") {
+  throw ConfigError(printable(section) + "." + printable(name), "unknown key '" + printable(name) + "' in [" +
+                                                                    printable(section) + "]" + context +
+                                                                    " (known keys: " + list_keys(section) + ")");
 }
 
 [[noreturn]] void unknown_section(std::string_view section, const std::string& context = "") {
-  throw ConfigError(printable(section), "unknown section [" + printable(section) + "]" +
-                                              context + " (sections: " + list_sections() + ")");
+  throw ConfigError(printable(section),
+                    "unknown section [" + printable(section) + "]" + context + " (sections: " + list_sections() + ")");
 }
 
 // ---------------------------------------------------------------- overrides
@@ -504,8 +490,9 @@ OverrideNotes apply_overrides(toml::table& doc, const std::vector<std::string>& 
     if (parsed.size() != 1 || !parsed.contains("v")) {
       throw ConfigError(key, "malformed override '" + shown + "': the value is not a single value");
     }
-    notes[key] = bare ? " (override '" + shown + "': not a TOML value, so read as the string " + toml_string(value) + ")"
-                      : context;
+    notes[key] = bare
+                     ? " (override '" + shown + "': not a TOML value, so read as the string " + toml_string(value) + ")"
+                     : context;
 
     toml::node* sect = doc.get(section);
     if (!sect) {
@@ -537,8 +524,7 @@ bool is_zero(const std::array<double, 3>& v) { return v[0] == 0 && v[1] == 0 && 
 void check_and_complete(Config& c) {
   LoadingConfig& l = c.loading;
   if (l.kappa && l.normal_stress) {
-    throw ConfigError("loading.kappa",
-                      "contradicts loading.normal_stress: give one of the two, the other is derived");
+    throw ConfigError("loading.kappa", "contradicts loading.normal_stress: give one of the two, the other is derived");
   }
   if (l.inertial_number && l.shear_rate) {
     throw ConfigError("loading.inertial_number",
@@ -549,8 +535,7 @@ void check_and_complete(Config& c) {
 
   const ThermalConfig& t = c.thermal;
   if (!t.enabled && !is_zero(t.gradient)) {
-    throw ConfigError("thermal.gradient",
-                      "a non-zero gradient needs the thermal model: set thermal.enabled = true");
+    throw ConfigError("thermal.gradient", "a non-zero gradient needs the thermal model: set thermal.enabled = true");
   }
   if (!t.enabled && t.measure_tensor) {
     throw ConfigError("thermal.measure_tensor",
@@ -558,15 +543,17 @@ void check_and_complete(Config& c) {
   }
   if (l.shear_rate && *l.shear_rate == 0.0) {
     if (l.strain > 0)
-      throw ConfigError("loading.strain", "a zero loading.shear_rate never reaches a strain > 0: set "
-                                          "loading.strain = 0 and loading.duration for a static run");
+      throw ConfigError("loading.strain",
+                        "a zero loading.shear_rate never reaches a strain > 0: set "
+                        "loading.strain = 0 and loading.duration for a static run");
   } else if (l.duration > 0) {
-    throw ConfigError("loading.duration", "is for static runs (loading.shear_rate = 0); a shear run stops "
-                                          "at loading.strain");
+    throw ConfigError("loading.duration",
+                      "is for static runs (loading.shear_rate = 0); a shear run stops "
+                      "at loading.strain");
   }
   const HeatingConfig& h = c.heating;
-  const bool heating = h.shear_heating || h.hot_slab_to > h.hot_slab_from || h.slab_power > 0 ||
-                       h.ambient_cycle_amplitude > 0;
+  const bool heating =
+      h.shear_heating || h.hot_slab_to > h.hot_slab_from || h.slab_power > 0 || h.ambient_cycle_amplitude > 0;
   if (heating && !t.enabled)
     throw ConfigError("heating", "the heating scenarios need the thermal model: set thermal.enabled = true");
   if (c.material.thermal_expansion != 0 && !t.enabled)
@@ -611,8 +598,9 @@ void check_steps(const char* key, double value, double per_step, double limit, c
   if (value == 0) return;  // nothing to run, or the output is off
   const double steps = value / per_step;
   if (!(steps <= limit)) {
-    throw ConfigError(key, format_number(value) + " is " + format_number(steps) + " steps of " + format_number(per_step) +
-                               " " + unit + ", more than " + format_number(limit) + ": the run could never finish");
+    throw ConfigError(key, format_number(value) + " is " + format_number(steps) + " steps of " +
+                               format_number(per_step) + " " + unit + ", more than " + format_number(limit) +
+                               ": the run could never finish");
   }
 }
 
@@ -626,27 +614,26 @@ void check_derived(const Config& c) {
   if (!usable(d.normal_stress) || !usable(d.kappa)) {
     throw ConfigError(c.loading.kappa ? "loading.kappa" : "loading.normal_stress",
                       "with material.youngs_modulus = " + format_number(c.material.youngs_modulus) +
-                          " gives sigma_yy = " + format_number(d.normal_stress) + " and kappa = " +
-                          format_number(d.kappa) + range);
+                          " gives sigma_yy = " + format_number(d.normal_stress) +
+                          " and kappa = " + format_number(d.kappa) + range);
   }
   if (!std::isfinite(d.shear_rate) || d.shear_rate < 0 || !std::isfinite(d.inertial_number)) {
     throw ConfigError(c.loading.inertial_number ? "loading.inertial_number" : "loading.shear_rate",
-                      "gives a shear rate of " + format_number(d.shear_rate) + " and I = " +
-                          format_number(d.inertial_number) + range);
+                      "gives a shear rate of " + format_number(d.shear_rate) +
+                          " and I = " + format_number(d.inertial_number) + range);
   }
   if (!usable(d.contact_time) || !usable(d.time_step)) {
-    throw ConfigError("material.youngs_modulus",
-                      "with sigma_yy = " + format_number(d.normal_stress) + ", grains.diameter = " +
-                          format_number(c.grains.diameter) + " and a grain mass of " + format_number(d.grain_mass) +
-                          " gives a Hertz contact time of " + format_number(d.contact_time) + " and a time step of " +
-                          format_number(d.time_step) + range);
+    throw ConfigError("material.youngs_modulus", "with sigma_yy = " + format_number(d.normal_stress) +
+                                                     ", grains.diameter = " + format_number(c.grains.diameter) +
+                                                     " and a grain mass of " + format_number(d.grain_mass) +
+                                                     " gives a Hertz contact time of " + format_number(d.contact_time) +
+                                                     " and a time step of " + format_number(d.time_step) + range);
   }
   if (d.shear_rate > 0) {
     const double per_step = d.shear_rate * d.time_step;
     check_steps("loading.strain", c.loading.strain, per_step, kMaxRunSteps, "strain");
     check_steps("output.every_strain", c.output.every_strain, per_step, kMaxIntervalSteps, "strain");
-    check_steps("output.snapshot_every_strain", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps,
-                "strain");
+    check_steps("output.snapshot_every_strain", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps, "strain");
     check_steps("output.checkpoint_every_strain", c.output.checkpoint_every_strain, per_step, kMaxIntervalSteps,
                 "strain");
   } else {
@@ -667,13 +654,12 @@ void read_document(const toml::table& doc, Config& config) {
     const toml::table* table = section_node.as_table();
     if (!is_section(section)) {
       if (table) unknown_section(section);
-      throw ConfigError(printable(section),
-                        "unknown top-level key '" + printable(section) +
-                            "': keys belong in a section (sections: " + list_sections() + ")");
+      throw ConfigError(printable(section), "unknown top-level key '" + printable(section) +
+                                                "': keys belong in a section (sections: " + list_sections() + ")");
     }
     if (!table) {
-      throw ConfigError(std::string(section), "expected a table [" + std::string(section) +
-                                                  "], got " + type_name(section_node));
+      throw ConfigError(std::string(section),
+                        "expected a table [" + std::string(section) + "], got " + type_name(section_node));
     }
     for (const auto& [name_key, node] : *table) {
       const Field* field = find_field(section, name_key.str());
@@ -700,8 +686,7 @@ Config parse_config(const std::string& toml_text, const std::vector<std::string>
     doc = toml::parse(std::string_view(toml_text), std::string_view(source));
   } catch (const toml::parse_error& e) {
     const auto& where = e.source().begin;
-    throw ConfigError("syntax", source + ":" + std::to_string(where.line) + ":" +
-                                    std::to_string(where.column) + ": " +
+    throw ConfigError("syntax", source + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
                                     std::string(e.description()));
   }
   const OverrideNotes notes = apply_overrides(doc, overrides);

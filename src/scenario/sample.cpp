@@ -88,10 +88,9 @@ Particles make_loose_packing(const Config& config, LeesEdwardsCell& cell) {
       placed = true;
     }
     if (!placed)
-      throw ConfigError("cell.initial_solid_fraction", "random placement failed at grain " + std::to_string(g) +
-                                                           ": the loose solid fraction " +
-                                                           std::to_string(config.cell.initial_solid_fraction) +
-                                                           " is too dense, use 0.3 or less");
+      throw ConfigError("cell.initial_solid_fraction",
+                        "random placement failed at grain " + std::to_string(g) + ": the loose solid fraction " +
+                            std::to_string(config.cell.initial_solid_fraction) + " is too dense, use 0.3 or less");
   }
   return grains;
 }

@@ -1,5 +1,6 @@
 #include "granheat/scenario/sweep.hpp"
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -7,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "granheat/core/error.hpp"
 
@@ -47,7 +47,8 @@ std::string name_part(const std::string& key, const std::string& value) {
   for (const char c : value)
     if (c == ',')
       v += '_';
-    else if (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+' || c == '_') v += c;
+    else if (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+' || c == '_')
+      v += c;
   const std::string leaf = key.substr(key.rfind('.') + 1);
   return leaf + "=" + (v.empty() ? "x" : v);
 }
@@ -72,8 +73,9 @@ Sweep parse_sweep(const std::string& text, const std::string& path) {
   }
   for (const auto& [k, v] : doc)
     if (std::find(kTopKeys.begin(), kTopKeys.end(), std::string(k.str())) == kTopKeys.end())
-      throw ConfigError(std::string(k.str()), "unknown sweep key (expected one of base, output_dir, mode, "
-                                              "steady_from_strain, [set], [sweep])");
+      throw ConfigError(std::string(k.str()),
+                        "unknown sweep key (expected one of base, output_dir, mode, "
+                        "steady_from_strain, [set], [sweep])");
   const fs::path dir = fs::path(path).parent_path();
   Sweep sw;
   sw.path = path;

@@ -33,8 +33,7 @@ Real Particles::max_diameter() const {
 
 Real Particles::mean_diameter() const {
   return diameter.empty() ? 0.0
-                          : std::accumulate(diameter.begin(), diameter.end(), 0.0) /
-                                static_cast<Real>(diameter.size());
+                          : std::accumulate(diameter.begin(), diameter.end(), 0.0) / static_cast<Real>(diameter.size());
 }
 
 Real Particles::total_mass() const { return std::accumulate(mass.begin(), mass.end(), 0.0); }

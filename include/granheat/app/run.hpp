@@ -15,12 +15,12 @@ namespace granheat {
 
 struct RunSummary {
   double wall_seconds = 0.0;
-  long shear_steps = 0;  // steps done in this invocation
+  long shear_steps = 0;          // steps done in this invocation
   long rows = 0, snapshots = 0;  // in the output, in all
   double microseconds_per_grain_step = 0.0;
-  bool interrupted = false;   // stopped by a signal; a checkpoint was written
+  bool interrupted = false;  // stopped by a signal; a checkpoint was written
   int stop_signal = 0;
-  std::string checkpoint;     // last checkpoint written ("" if none)
+  std::string checkpoint;  // last checkpoint written ("" if none)
 };
 
 // Runs `config` from scratch and writes its output to config.output.file.

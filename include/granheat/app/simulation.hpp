@@ -142,9 +142,9 @@ class Simulation {
   ThermalState thermal_;
   ThermalNetwork network_;
   std::unique_ptr<ThermalIntegrator> thermal_integrator_;
-  std::vector<Vec3> peculiar_velocity_;  // advection of theta, reused
-  std::vector<Real> heat_deposit_;       // shear heating: energy per grain since the last thermal step
-  std::vector<Real> reference_diameter_; // thermal expansion: diameters at the initial temperature
+  std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
+  std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
+  std::vector<Real> reference_diameter_;  // thermal expansion: diameters at the initial temperature
   Real external_work_ = 0.0, heat_generated_ = 0.0;
   Real last_power_ = 0.0;
   bool has_last_power_ = false;

@@ -16,8 +16,8 @@
 namespace granheat {
 
 struct PairImage {
-  Vec3 branch;         // r_c = x_j(nearest image) - x_i
-  int image_y = 0;     // k: the image of j used is k cells above
+  Vec3 branch;      // r_c = x_j(nearest image) - x_i
+  int image_y = 0;  // k: the image of j used is k cells above
 };
 
 class LeesEdwardsCell {
@@ -29,7 +29,7 @@ class LeesEdwardsCell {
   [[nodiscard]] Real volume() const { return length_.prod(); }
   [[nodiscard]] Real shear_offset() const { return shear_offset_; }
   [[nodiscard]] Real shear_rate() const { return shear_rate_; }
-  [[nodiscard]] Real height_rate() const { return length_rate_.y(); }  // dLy/dt
+  [[nodiscard]] Real height_rate() const { return length_rate_.y(); }     // dLy/dt
   [[nodiscard]] const Vec3& length_rate() const { return length_rate_; }  // dL/dt per axis
 
   void set_shear_rate(Real gamma_dot) { shear_rate_ = gamma_dot; }
@@ -39,7 +39,10 @@ class LeesEdwardsCell {
   void set_length_rate(const Vec3& rate) { length_rate_ = rate; }
   // New height; the caller moves the grains affinely (see dilate_y).
   void set_height(Real ly) { length_.y() = ly; }
-  void set_lengths(const Vec3& l) { length_ = l; shear_offset_ = wrap_periodic(shear_offset_, l.x()); }
+  void set_lengths(const Vec3& l) {
+    length_ = l;
+    shear_offset_ = wrap_periodic(shear_offset_, l.x());
+  }
 
   // ds/dt = gamma_dot Ly(t), wrapped modulo Lx (PHYSICS.md 2, pitfalls).
   void advance_shear(Real dt) {

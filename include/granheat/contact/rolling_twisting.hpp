@@ -11,8 +11,8 @@
 // tangential spring.
 #include <cmath>
 
-#include "granheat/core/types.hpp"
 #include "granheat/contact/tangential_spring.hpp"
+#include "granheat/core/types.hpp"
 
 namespace granheat::contact {
 

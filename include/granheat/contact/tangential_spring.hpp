@@ -36,15 +36,15 @@ struct TangentialSpring {
   Real damping_ratio = 0.0;  // tangential damping (default off)
 
   struct Result {
-    Vec3 force;            // on j
-    Real dissipated = 0;   // sliding work + stiffness-change loss this step (see above)
+    Vec3 force;           // on j
+    Real dissipated = 0;  // sliding work + stiffness-change loss this step (see above)
     bool sliding = false;
   };
 
   // disp: stored displacement (updated); vt: tangential relative velocity of
   // j's contact point w.r.t. i's; fn: normal force magnitude.
-  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij,
-                              Real step, Real a_prev) const {
+  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij, Real step,
+                              Real a_prev) const {
     rotate_into_plane(disp, n);
     const Real kt = youngs_modulus * a;
     // Energy the spring loses (or gains) by the change of stiffness alone.
@@ -68,8 +68,7 @@ struct TangentialSpring {
     return r;
   }
   // Same stiffness before and after (a contact of constant size).
-  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij,
-                              Real step) const {
+  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij, Real step) const {
     return update(disp, n, vt, a, fn, m_ij, step, a);
   }
   [[nodiscard]] Real elastic_energy(const Vec3& disp, Real a) const {

@@ -12,8 +12,7 @@ struct Error : std::runtime_error {
 
 // Bad configuration: `key` is the dotted config key ("material.friction").
 struct ConfigError : Error {
-  ConfigError(const std::string& key, const std::string& why)
-      : Error("config error: " + key + ": " + why), key(key) {}
+  ConfigError(const std::string& key, const std::string& why) : Error("config error: " + key + ": " + why), key(key) {}
   std::string key;
 };
 

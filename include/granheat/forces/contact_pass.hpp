@@ -79,8 +79,8 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     const Vec3& wi = p.angular_velocity[i];
     const Vec3& wj = p.angular_velocity[j];
 
-    const Vec3 v_rel = p.velocity[j] - p.velocity[i] + cell.relative_velocity_offset(img) -
-                       (li * wi + lj * wj).cross(n);
+    const Vec3 v_rel =
+        p.velocity[j] - p.velocity[i] + cell.relative_velocity_offset(img) - (li * wi + lj * wj).cross(n);
     const Real vn = v_rel.dot(n);
     const Vec3 vt = v_rel - vn * n;
 
@@ -103,8 +103,8 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     p.torque[i] -= li * nxf;
     p.torque[j] -= lj * nxf;
 
-    Real elastic = model.normal.elastic_energy(a, overlap) +
-                   model.tangential.elastic_energy(table.tangential_displacement[c], a);
+    Real elastic =
+        model.normal.elastic_energy(a, overlap) + model.tangential.elastic_energy(table.tangential_displacement[c], a);
     if constexpr (Rolling || Twisting) {
       const Vec3 w = wj - wi;
       const Real w_n = w.dot(n);
@@ -144,7 +144,8 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
 template <class Observer = NoObserver>
 ContactPassTotals compute_contact_forces(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                          const ContactModel& model, Real dt, Observer&& observe = {}) {
-  if (model.use_rolling && model.use_twisting) return detail::contact_pass<true, true>(p, cell, table, model, dt, observe);
+  if (model.use_rolling && model.use_twisting)
+    return detail::contact_pass<true, true>(p, cell, table, model, dt, observe);
   if (model.use_rolling) return detail::contact_pass<true, false>(p, cell, table, model, dt, observe);
   if (model.use_twisting) return detail::contact_pass<false, true>(p, cell, table, model, dt, observe);
   return detail::contact_pass<false, false>(p, cell, table, model, dt, observe);

@@ -65,23 +65,19 @@ class Hdf5File {
   // Fixed-size dataset; intermediate groups are created and an existing
   // dataset at `path` is replaced. The product of `shape` must equal
   // data.size(); shape {} is a scalar, zero extents (e.g. {0, 3}) are allowed.
-  void write_dataset(const std::string& path, std::span<const double> data,
-                     const std::vector<std::uint64_t>& shape);
+  void write_dataset(const std::string& path, std::span<const double> data, const std::vector<std::uint64_t>& shape);
   void write_dataset(const std::string& path, std::span<const std::int64_t> data,
                      const std::vector<std::uint64_t>& shape);
 
   // Time series: dataset of shape (T, row_shape...) growing along dim 0. The
   // first call creates it (chunked, unlimited dim 0); later calls must pass
   // the same row_shape. row_shape {} gives shape (T); {3} gives (T, 3).
-  void append_row(const std::string& path, std::span<const double> row,
-                  const std::vector<std::uint64_t>& row_shape);
+  void append_row(const std::string& path, std::span<const double> row, const std::vector<std::uint64_t>& row_shape);
 
   // Read a whole dataset (converted to the native type); the stored type
   // class must be float / integer respectively. `shape` receives the extents.
-  std::vector<double> read_double(const std::string& path,
-                                  std::vector<std::uint64_t>* shape = nullptr) const;
-  std::vector<std::int64_t> read_int(const std::string& path,
-                                     std::vector<std::uint64_t>* shape = nullptr) const;
+  std::vector<double> read_double(const std::string& path, std::vector<std::uint64_t>* shape = nullptr) const;
+  std::vector<std::int64_t> read_int(const std::string& path, std::vector<std::uint64_t>* shape = nullptr) const;
 
   // Shrinks a time series (dim 0) to `rows` (<= its current length).
   void truncate_rows(const std::string& path, std::uint64_t rows);

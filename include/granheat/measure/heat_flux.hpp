@@ -21,12 +21,12 @@
 namespace granheat {
 
 struct ThermalMeasurement {
-  std::size_t fields = 0;        // 0: thermal model off
-  std::vector<Vec3> q_cond, q_adv;  // one per field
+  std::size_t fields = 0;                   // 0: thermal model off
+  std::vector<Vec3> q_cond, q_adv;          // one per field
   std::vector<Real> k_along_gradient;       // -(q_cond + q_adv) . G / |G|^2 per field (NaN if G = 0)
   std::vector<Real> k_cond_along_gradient;  // -q_cond . G / |G|^2 per field
   std::vector<Real> mean_temperature;       // (1/N) sum_i T_i per field
-  bool tensor = false;            // three independent gradients: k_direct is defined
+  bool tensor = false;                      // three independent gradients: k_direct is defined
   Mat3 k_direct = Mat3::Zero(), k_direct_cond = Mat3::Zero();
   ShearPlanePrincipal principal_k_direct;  // of the symmetric part of k_direct
   std::vector<Real> profile;  // mean temperature (field 0) in output.profile_bins bins along y (NaN: empty bin)

@@ -30,7 +30,7 @@ struct Measurement {
   Mat3 sigma = Mat3::Zero(), sigma_n = Mat3::Zero(), sigma_t = Mat3::Zero(), sigma_kin = Mat3::Zero();
   Mat3 k_sum = Mat3::Zero();
   ShearPlanePrincipal principal_sigma, principal_sigma_n, principal_k;
-  ThermalMeasurement thermal;  // fields == 0 when the thermal model is off
+  ThermalMeasurement thermal;                  // fields == 0 when the thermal model is off
   Real external_work = 0, heat_generated = 0;  // cumulative energy budget (Simulation)
 };
 

@@ -13,18 +13,18 @@
 namespace granheat {
 
 struct MaterialConfig {
-  double youngs_modulus = 1.0;                 // E
-  double density = 6.0 / std::numbers::pi;     // rho (natural units: m = 1 for d = 1)
-  double conductivity = 1.0;                   // ks
-  double heat_capacity = 1.0;                  // c_p, per unit mass
-  double friction = 0.4;                       // mu (Coulomb)
-  double restitution = 0.5;                    // e, sets the normal damping
-  bool rolling = true;                         // rolling resistance on/off
-  bool twisting = true;                        // twist resistance on/off
-  double rolling_limit = 1.0;                  // |Gamma_r| <= rolling_limit * a * Fn
-  double twisting_limit = 8.0 / 15.0;          // |Gamma_t| <= twisting_limit * mu * a * Fn
-  double tangential_damping = 0.0;             // damping ratio of the tangential spring (default off)
-  double thermal_expansion = 0.0;              // alpha: d_i = d0_i (1 + alpha (T_i - T_initial)), mass kept
+  double youngs_modulus = 1.0;              // E
+  double density = 6.0 / std::numbers::pi;  // rho (natural units: m = 1 for d = 1)
+  double conductivity = 1.0;                // ks
+  double heat_capacity = 1.0;               // c_p, per unit mass
+  double friction = 0.4;                    // mu (Coulomb)
+  double restitution = 0.5;                 // e, sets the normal damping
+  bool rolling = true;                      // rolling resistance on/off
+  bool twisting = true;                     // twist resistance on/off
+  double rolling_limit = 1.0;               // |Gamma_r| <= rolling_limit * a * Fn
+  double twisting_limit = 8.0 / 15.0;       // |Gamma_t| <= twisting_limit * mu * a * Fn
+  double tangential_damping = 0.0;          // damping ratio of the tangential spring (default off)
+  double thermal_expansion = 0.0;           // alpha: d_i = d0_i (1 + alpha (T_i - T_initial)), mass kept
 };
 
 struct GrainsConfig {
@@ -47,8 +47,8 @@ struct LoadingConfig {
 struct CellConfig {
   std::array<double, 3> aspect = {1.0, 1.0, 1.0};  // Lx : Ly : Lz of the dense cell
   double initial_solid_fraction = 0.3;             // loose random start
-  double mass_factor = 0.1;    // Ly-control inertia as a fraction of the total grain mass
-  double damping_ratio = 1.0;  // Ly-control damping relative to critical
+  double mass_factor = 0.1;                        // Ly-control inertia as a fraction of the total grain mass
+  double damping_ratio = 1.0;                      // Ly-control damping relative to critical
 };
 
 struct PreparationConfig {
@@ -67,14 +67,14 @@ struct NumericsConfig {
 
 struct ThermalConfig {
   bool enabled = false;
-  std::string integrator = "explicit";          // explicit | cvode | steady
-  std::array<double, 3> gradient = {0, 0, 0};   // imposed macroscopic gradient G
-  bool measure_tensor = false;                  // three fields, G along x, y, z
-  double time_scale = 1.0;                      // factor on the heat capacity
-  double relative_tolerance = 1e-6;             // cvode
-  double absolute_tolerance = 1e-10;            // cvode
-  std::int64_t substeps = 0;       // explicit: thermal sub-steps per mechanics step (0: automatic)
-  std::int64_t solve_every = 1;    // cvode / steady: mechanics steps per thermal solve
+  std::string integrator = "explicit";         // explicit | cvode | steady
+  std::array<double, 3> gradient = {0, 0, 0};  // imposed macroscopic gradient G
+  bool measure_tensor = false;                 // three fields, G along x, y, z
+  double time_scale = 1.0;                     // factor on the heat capacity
+  double relative_tolerance = 1e-6;            // cvode
+  double absolute_tolerance = 1e-10;           // cvode
+  std::int64_t substeps = 0;                   // explicit: thermal sub-steps per mechanics step (0: automatic)
+  std::int64_t solve_every = 1;                // cvode / steady: mechanics steps per thermal solve
   double initial_temperature = 0.0;
   double ambient_temperature = 0.0;
   double ambient_coefficient = 0.0;  // heat-transfer coefficient to ambient, per unit grain surface
@@ -96,13 +96,13 @@ struct HeatingConfig {
 
 struct OutputConfig {
   std::string file = "granheat.h5";
-  double every_strain = 0.02;          // timeseries interval
-  double snapshot_every_strain = 0.1;  // snapshot interval (0: none)
-  double progress_every_seconds = 2.0; // progress line interval on a terminal
+  double every_strain = 0.02;            // timeseries interval
+  double snapshot_every_strain = 0.1;    // snapshot interval (0: none)
+  double progress_every_seconds = 2.0;   // progress line interval on a terminal
   double checkpoint_every_strain = 1.0;  // checkpoint interval (0: only on a clean stop)
-  double every_time = 0.0;           // static runs: timeseries interval (0: duration / 100)
-  double snapshot_every_time = 0.0;  // static runs: snapshot interval (0: none)
-  std::int64_t profile_bins = 0;     // mean temperature profile along y in this many bins (0: off)
+  double every_time = 0.0;               // static runs: timeseries interval (0: duration / 100)
+  double snapshot_every_time = 0.0;      // static runs: snapshot interval (0: none)
+  std::int64_t profile_bins = 0;         // mean temperature profile along y in this many bins (0: off)
 };
 
 struct Config {
@@ -119,13 +119,13 @@ struct Config {
 
 // Quantities derived once from a valid config (PHYSICS.md 1-2).
 struct DerivedParameters {
-  double grain_mass = 0;          // m = rho pi d^3 / 6 of the mean diameter
-  double normal_stress = 0;       // sigma_yy target
-  double shear_rate = 0;          // gamma_dot
-  double kappa = 0;               // sigma_yy / E
-  double inertial_number = 0;     // I
-  double damping_ratio = 0;       // zeta of the normal damping, from e
-  double contact_time = 0;        // Hertz contact time at the target stress
+  double grain_mass = 0;       // m = rho pi d^3 / 6 of the mean diameter
+  double normal_stress = 0;    // sigma_yy target
+  double shear_rate = 0;       // gamma_dot
+  double kappa = 0;            // sigma_yy / E
+  double inertial_number = 0;  // I
+  double damping_ratio = 0;    // zeta of the normal damping, from e
+  double contact_time = 0;     // Hertz contact time at the target stress
   double time_step = 0;
 };
 

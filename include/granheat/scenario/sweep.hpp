@@ -22,17 +22,17 @@
 namespace granheat {
 
 struct SweepRun {
-  std::string name;                    // file stem, from the index and parameters
-  std::vector<std::string> overrides;  // "key=value" (TOML values), [set] first
+  std::string name;                                             // file stem, from the index and parameters
+  std::vector<std::string> overrides;                           // "key=value" (TOML values), [set] first
   std::vector<std::pair<std::string, std::string>> parameters;  // swept key -> value text
-  Config config;                       // resolved (output.file set)
+  Config config;                                                // resolved (output.file set)
 };
 
 struct Sweep {
-  std::string path;        // the sweep file
-  std::string base;        // resolved path of the base config
-  std::string output_dir;  // resolved
-  std::string mode;        // product | zip
+  std::string path;                  // the sweep file
+  std::string base;                  // resolved path of the base config
+  std::string output_dir;            // resolved
+  std::string mode;                  // product | zip
   double steady_from_strain = -1.0;  // < 0: half of each run's loading.strain
   std::vector<std::string> swept_keys;
   std::vector<SweepRun> runs;

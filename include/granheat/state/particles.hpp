@@ -20,9 +20,9 @@ struct Particles {
   std::vector<Vec3> torque;
   std::vector<Real> diameter;
   std::vector<Real> mass;
-  std::vector<Real> inertia;       // moment of inertia m d^2 / 10 of a solid sphere
-  std::vector<Real> conductivity;  // ks of each grain
-  std::vector<Real> heat_capacity; // C_i = m_i c_p (times the thermal time scale)
+  std::vector<Real> inertia;        // moment of inertia m d^2 / 10 of a solid sphere
+  std::vector<Real> conductivity;   // ks of each grain
+  std::vector<Real> heat_capacity;  // C_i = m_i c_p (times the thermal time scale)
 
   [[nodiscard]] std::size_t size() const { return position.size(); }
 

@@ -28,7 +28,7 @@ namespace granheat {
 
 struct ThermalStats {
   long calls = 0;
-  long steps = 0;            // explicit sub-steps, CVODE internal steps, or steady refinements
+  long steps = 0;  // explicit sub-steps, CVODE internal steps, or steady refinements
   long rhs_evaluations = 0;
   long jacobian_evaluations = 0;
   long max_substeps = 0;     // explicit: largest sub-cycling factor used

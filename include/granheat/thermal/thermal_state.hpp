@@ -38,18 +38,18 @@ struct ThermalNetwork {
 
 struct ThermalState {
   std::size_t grains = 0;
-  std::vector<Vec3> gradient;       // G_f, one per field
-  std::vector<Real> theta;          // fields * grains, field-major: theta[f * grains + i]
-  std::vector<Real> capacity;       // C_i (time scale included)
-  std::vector<Real> source;         // power injected into each grain (all fields)
-  std::vector<char> fixed;          // 1: temperature held (thermostatted grain)
+  std::vector<Vec3> gradient;             // G_f, one per field
+  std::vector<Real> theta;                // fields * grains, field-major: theta[f * grains + i]
+  std::vector<Real> capacity;             // C_i (time scale included)
+  std::vector<Real> source;               // power injected into each grain (all fields)
+  std::vector<char> fixed;                // 1: temperature held (thermostatted grain)
   std::vector<Real> ambient_conductance;  // h_i = coefficient * pi d_i^2
   Real ambient_temperature = 0.0;
 
   ThermalState() = default;
   ThermalState(std::size_t n, std::vector<Vec3> gradients)
-      : grains(n), gradient(std::move(gradients)), theta(gradient.size() * n, 0.0), capacity(n, 1.0),
-        source(n, 0.0), fixed(n, 0), ambient_conductance(n, 0.0) {}
+      : grains(n), gradient(std::move(gradients)), theta(gradient.size() * n, 0.0), capacity(n, 1.0), source(n, 0.0),
+        fixed(n, 0), ambient_conductance(n, 0.0) {}
 
   [[nodiscard]] std::size_t fields() const { return gradient.size(); }
   [[nodiscard]] Real* field(std::size_t f) { return theta.data() + f * grains; }
