@@ -45,8 +45,13 @@ target_compile_options(granheat_core PRIVATE ${GRANHEAT_WARNINGS})
 if(GRANHEAT_NATIVE)
   target_compile_options(granheat_core PUBLIC -march=native)
 endif()
+# ASan + UBSan for everything that links granheat_core; every UBSan report is
+# fatal (-fno-sanitize-recover=all), so a test with undefined behaviour fails.
+# _GLIBCXX_ASSERTIONS adds libstdc++'s cheap bounds and precondition checks
+# (operator[], front(), ...), which ASan misses inside a vector's capacity.
 if(GRANHEAT_SANITIZE)
   target_compile_options(granheat_core PUBLIC -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_compile_definitions(granheat_core PUBLIC _GLIBCXX_ASSERTIONS)
   target_link_options(granheat_core PUBLIC -fsanitize=address,undefined)
 endif()
 
@@ -95,6 +100,7 @@ if(GRANHEAT_FUZZ)
   # Seed generator for fuzz/corpus/hdf5 (not a fuzzer; plain executable).
   add_executable(make_hdf5_seeds ${PROJECT_SOURCE_DIR}/fuzz/make_hdf5_seeds.cpp)
   target_link_libraries(make_hdf5_seeds PRIVATE granheat_core)
+  target_compile_options(make_hdf5_seeds PRIVATE ${GRANHEAT_WARNINGS})
 endif()
 # --------------------------- end of fuzzers block --------------------------
 

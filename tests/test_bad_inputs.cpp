@@ -7,16 +7,20 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "granheat/core/error.hpp"
+#include "granheat/io/hdf5_file.hpp"
 #include "granheat/scenario/config.hpp"
 
 namespace granheat {
@@ -27,6 +31,10 @@ namespace fs = std::filesystem;
 // One row: a config text and at most one --set override (rows stay one or
 // two lines long; the cases with several overrides are spelt out below).
 struct BadInput {
+  BadInput(const char* what_, std::string toml_, std::string key_, std::string fragment_,
+           std::optional<std::string> set_ = std::nullopt)
+      : what(what_), toml(std::move(toml_)), key(std::move(key_)), fragment(std::move(fragment_)),
+        set(std::move(set_)) {}
   const char* what;                // description of the row
   std::string toml;                // config text
   std::string key;                 // expected ConfigError::key
@@ -409,6 +417,94 @@ TEST_F(BadConfigPaths, PermissionDenied) {
 TEST_F(BadConfigPaths, DevNullIsAnEmptyConfig) {
   if (!fs::exists("/dev/null")) GTEST_SKIP();
   EXPECT_EQ(load_config("/dev/null").grains.count, Config{}.grains.count);
+}
+
+// ------------------------------------------------------------- HDF5 files
+//
+// Checkpoints and outputs are read back with io::Hdf5File, which checks a file
+// before libhdf5 parses it (fuzz/fuzz_hdf5_reader covers the rest).
+
+class BadHdf5Files : public BadConfigPaths {
+ protected:
+  // A valid file written by granheat, then `patch` applied to its bytes.
+  std::string patched(const std::string& name, const std::function<void(std::string&)>& patch) const {
+    const std::string path = (dir_ / name).string();
+    {
+      io::Hdf5File f = io::Hdf5File::create(path);
+      f.set_attribute("/", "kappa", 1e-3);
+      f.write_dataset("/x", std::vector<double>{1, 2, 3}, {3});
+    }
+    std::string bytes;
+    {
+      std::ifstream in(path, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    patch(bytes);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    return path;
+  }
+};
+
+// Hdf5File::open_read(path) must throw IoError containing `fragment`.
+void expect_open_error(const std::string& path, const std::string& fragment) {
+  SCOPED_TRACE(path);
+  try {
+    (void)io::Hdf5File::open_read(path);
+    ADD_FAILURE() << "opened";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what() << "\nexpected: " << fragment;
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(BadHdf5Files, Catalogue) {
+  expect_open_error(write("empty.h5", ""), "not an HDF5 file (no HDF5 signature)");
+  expect_open_error(write("text.h5", "[material]\nfriction = 0.3\n"), "not an HDF5 file (no HDF5 signature)");
+  expect_open_error(dir_.string(), "not a regular file");
+  expect_open_error((dir_ / "missing.h5").string(), "No such file or directory");
+  // Superblock version (byte 8) and size of file addresses (byte 13, version 0).
+  expect_open_error(patched("version9.h5", [](std::string& b) { b[8] = 9; }), "unsupported HDF5 superblock version 9");
+  expect_open_error(patched("addr16.h5", [](std::string& b) { b[13] = 16; }), "16-byte file addresses or lengths");
+  // Cut after the superblock: libhdf5's own check, still an IoError naming the file.
+  expect_open_error(patched("truncated.h5", [](std::string& b) { b.resize(200); }), "cannot open HDF5 file");
+}
+
+TEST_F(BadHdf5Files, SignatureAfterAUserBlockIsFound) {
+  // 512 bytes of something else, then the file: HDF5 looks for the signature
+  // at 0, 512, 1024, ... (the superblock's base address says where the data
+  // is, so a plain prefix is not a valid file, but it gets past our check).
+  const std::string path = patched("prefixed.h5", [](std::string& b) { b.insert(0, std::string(512, '#')); });
+  try {
+    (void)io::Hdf5File::open_read(path);
+  } catch (const IoError& e) {
+    EXPECT_EQ(std::string(e.what()).find("no HDF5 signature"), std::string::npos) << e.what();
+  }
+}
+
+// Layouts other writers produce, from the committed fuzz seed (written by
+// fuzz/make_hdf5_seeds.cpp with the HDF5 C API): read where they are plain
+// numbers and strings, an IoError otherwise; external links are not followed.
+TEST(BadHdf5Layouts, ForeignWritersFile) {
+  const std::string path = std::string(GRANHEAT_SOURCE_DIR) + "/fuzz/corpus/hdf5/types_layouts.hdf5";
+  if (!fs::exists(path)) GTEST_SKIP() << "no " << path;
+  const io::Hdf5File f = io::Hdf5File::open_read(path);
+  EXPECT_EQ(f.read_double("/float32"), (std::vector<double>{1.5, -2.5}));
+  EXPECT_EQ(f.read_int("/int32"), (std::vector<std::int64_t>{7, -8, 9}));
+  EXPECT_EQ(f.read_double("/big_endian"), (std::vector<double>{1, 2, 3, 4}));
+  EXPECT_EQ(f.read_double("/compact"), (std::vector<double>{1, 2, 3, 4}));
+  EXPECT_EQ(f.read_double("/deflate"), (std::vector<double>{1, 2, 3, 4}));
+  EXPECT_EQ(f.read_double("/unwritten"), (std::vector<double>(4, 0.0)));  // the fill value
+  EXPECT_EQ(f.read_double("/soft"), (std::vector<double>{1.5, -2.5}));
+  EXPECT_EQ(f.read_attribute_string("/", "name"), "first");  // fixed-length
+  EXPECT_FALSE(f.exists("/dangling"));
+  EXPECT_FALSE(f.exists("/external"));  // not followed
+  EXPECT_TRUE(f.exists("/loop/root/loop/root/float32"));
+  const std::vector<std::string> children = f.list_children("/");
+  EXPECT_NE(std::find(children.begin(), children.end(), "external"), children.end());
+  EXPECT_THROW((void)f.read_double("/external"), IoError);
+  EXPECT_THROW((void)f.read_attribute_double("/", "kappa"), IoError);   // two values
+  EXPECT_THROW((void)f.read_attribute_double("/", "strain"), IoError);  // null dataspace
+  EXPECT_THROW((void)f.read_int("/float32"), IoError);
 }
 
 // ------------------------------------------------------------ sweep files

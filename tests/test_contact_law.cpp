@@ -47,6 +47,7 @@ struct CollisionResult {
   double contact_time = 0;      // overlap > 0, ends interpolated
   double max_energy_error = 0;  // max |E(t) - E(0)| / E(0), E = kinetic + elastic
   double final_kinetic_ratio = 0;
+  double peak_force = 0;  // largest normal force magnitude during the contact
 };
 
 // Head-on collision of grains of diameters d0, d1, relative speed v, through
@@ -93,6 +94,7 @@ CollisionResult collide(const ContactModel& model, double d0, double d1, double 
       t_end = t - dt * overlap / (overlap - prev_overlap);
     }
     prev_overlap = overlap;
+    r.peak_force = std::max(r.peak_force, p.force[1].norm());
     r.max_energy_error = std::max(r.max_energy_error, std::abs(kinetic() + sums.elastic_energy - e0) / e0);
   }
   EXPECT_TRUE(ended) << "the grains never separated";
@@ -122,6 +124,11 @@ TEST(ContactLawHertz, UndampedCollisionTimeMatchesHertz) {
     const double tc = hertz_collision_time(1.0, contact::pair_diameter(d0, d1), mstar, v);
     const CollisionResult r = collide(model, d0, d1, v, tc / 4000.0);
     EXPECT_NEAR(r.contact_time / tc, 1.0, 1e-3) << "d0=" << d0 << " d1=" << d1;
+    // Peak force: all kinetic energy stored, m* v^2 / 2 = (2/5) K dn_max^(5/2),
+    // F_max = K dn_max^(3/2) with K = E d_ij^(1/2) (eq. 2).
+    const double K = std::sqrt(contact::pair_diameter(d0, d1));
+    const double dn_max = std::pow(5.0 * mstar * v * v / (4.0 * K), 0.4);
+    EXPECT_NEAR(r.peak_force / (K * std::pow(dn_max, 1.5)), 1.0, 1e-3) << "d0=" << d0 << " d1=" << d1;
     EXPECT_NEAR(r.restitution, 1.0, 1e-4);
     EXPECT_NEAR(r.final_kinetic_ratio, 1.0, 1e-4);
   }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CI entry of the validation suite (for .ci/run): the --quick validation from
-# scratch (1000 grains, 12 runs, about 5 min on 2 cores plus the build if no
+# scratch (1000 grains, 12 runs, 3-10 min on 2 cores plus the build if no
 # binary exists), failing when a gated claim of validation/report_quick/
 # REPORT.md FAILS or a run fails. Uses the binary CI has just built
 # (build/granheat, from scripts/setup.sh) when it exists, otherwise

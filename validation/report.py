@@ -355,6 +355,8 @@ def read_run(path, steady_from, log, recount=True):
     for k in ["Z", "Z_nonrattler", "nu", "k1", "k2", "rattler_fraction", "kinetic_energy"]:
         S[k] = ts[k]
     S["k_zz"] = ts["k_sum"][:, 2, 2]
+    S["k_yy"] = ts["k_sum"][:, 1, 1]
+    S["k_xy"] = -ts["k_sum"][:, 0, 1]
     S["muZ"] = ts["nu"] * ts["Z"]
     S["mu_eff"] = S["sxy"] / S["syy"]
     if "k_direct" in ts:
@@ -869,7 +871,7 @@ def errplot(ax, x, rs, key, marker, label, filled=True, color=None, scale=1.0):
                 mfc=color if filled else "white", ms=5)
 
 
-def fig_transient(ref_run, path):
+def fig_transient(ref_run, path, what="reference run"):
     S, g = ref_run["series"], ref_run["strain"]
     fig, axs = plt.subplots(2, 3, figsize=(13, 7))
     ax = axs[0, 0]
@@ -887,6 +889,8 @@ def fig_transient(ref_run, path):
     axs[0, 2].set_ylabel(r"$\nu$")
     axs[1, 0].plot(g, S["k1"], label=r"$k_1$ (k_sum)")
     axs[1, 0].plot(g, S["k2"], label=r"$k_2$ (k_sum)")
+    axs[1, 0].plot(g, S["k_yy"], lw=0.8, label=r"$k_{yy}$ (k_sum)")
+    axs[1, 0].plot(g, S["k_xy"], lw=0.8, label=r"$|k_{xy}|$ (k_sum)")
     if "kd1" in S:
         axs[1, 0].plot(g, S["kd1"], "--", label=r"$k_{direct,1}$")
         axs[1, 0].plot(g, S["kd2"], "--", label=r"$k_{direct,2}$")
@@ -904,7 +908,7 @@ def fig_transient(ref_run, path):
     for ax in axs.flat:
         ax.axvspan(ref_run["steady_from"], g.max(), color="0.9", zorder=-1)
         ax.set_xlabel(r"strain $\gamma$")
-    fig.suptitle(f"Fig. 2: transient to the steady state, reference run {ref_run['name']} "
+    fig.suptitle(f"Fig. 2: transient to the steady state, {what} {ref_run['name']} "
                  f"(mu {ref_run['mu']:g}, kappa {ref_run['kappa']:g}, I {ref_run['I']:g}, N {ref_run['N']}); "
                  "grey: steady window", fontsize=10)
     fig.tight_layout()
@@ -1148,8 +1152,16 @@ def main():
 
     # figures
     figs = []
-    fig_transient(ref_run, os.path.join(a.report, "fig2_transient.png"))
-    figs.append(("fig2_transient.png", "Fig. 2: transient to the steady state (reference run)"))
+    # the paper's Fig. 2 is at I = 0.01 (mu 0.4, kappa 1e-3); the reference run (I 0.1) beside it
+    paper2 = [r for r in series[("I",)] if close(r["I"], 0.01)]
+    if paper2:
+        fig_transient(paper2[0], os.path.join(a.report, "fig2_transient.png"), "paper's case")
+        figs.append(("fig2_transient.png", "Fig. 2: transient to the steady state (the paper's case, I = 0.01)"))
+        fig_transient(ref_run, os.path.join(a.report, "fig2b_transient_reference.png"))
+        figs.append(("fig2b_transient_reference.png", "Fig. 2b: transient of the reference run (I = 0.1)"))
+    else:
+        fig_transient(ref_run, os.path.join(a.report, "fig2_transient.png"))
+        figs.append(("fig2_transient.png", "Fig. 2: transient to the steady state (reference run)"))
     k0 = ref[1]
     three_axes(series, k0, [
         [("k1", "$k_1$ (k_sum)", "o", True, "C0"), ("k2", "$k_2$ (k_sum)", "o", False, "C0")],
@@ -1215,9 +1227,11 @@ def write_report(a, complete, partial, allruns, series, ref_run, ref, claims, co
     L = []
     title = "Validation report" + (" (--quick)" if a.mode == "quick" else "")
     L.append(f"# {title}: Rognon et al. EPL 2010, Figs. 2-6, and the k_direct / k_sum cross-check\n")
+    src = read_kv(os.path.join(a.out, "bin", "source.txt"))
     L.append(f"Generated {time.strftime('%Y-%m-%d %H:%M:%S %Z')} by `validation/report.py` "
-             f"(`validation/run.sh{' --quick' if a.mode == 'quick' else ''}`); granheat {ref_run['version']}, "
-             f"source {mach.get('git', '?')}.\n")
+             f"(`validation/run.sh{' --quick' if a.mode == 'quick' else ''}`); granheat {ref_run['version']}, binary "
+             f"{src.get('binary', '?')} (built {src.get('binary_time', '?')}, sha256 {src.get('sha256', '?')}..., "
+             f"working tree {src.get('git_at_copy', mach.get('git', '?'))} when it was taken for these runs).\n")
     n_total = len(allruns) - len(lag_runs)
     L.append(f"Runs: {len(complete)} complete of {n_total}" + (f" (plus {len(lag_runs)} thermal-lag run)" if lag_runs else "")
              + (f" ({len(partial)} not complete: " + ", ".join(f"{r['name']} [{r['status']}, strain {r['strain_reached']:.2f}]" for r in partial) + ")" if partial else "")

@@ -98,6 +98,14 @@ if [[ $report_only -eq 0 ]]; then
   mkdir -p "$out/bin"
   if ! cmp -s "$src" "$exe"; then
     cp "$src" "$exe.tmp" && mv -f "$exe.tmp" "$exe"
+    # what the runs are made with (the report prints it)
+    {
+      echo "binary=$src"
+      echo "binary_time=$(date -r "$src" '+%F %T %Z')"
+      echo "copied=$(date '+%F %T %Z')"
+      echo "sha256=$(sha256sum "$exe" | cut -c1-16)"
+      echo "git_at_copy=$(git -C "$repo" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$repo" diff --quiet 2>/dev/null || echo '+dirty')"
+    } >"$out/bin/source.txt"
   fi
 fi
 
