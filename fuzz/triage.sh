@@ -30,14 +30,20 @@ shift
 per_input="${TRIAGE_TIMEOUT:-30}"
 
 # Frames that belong to the runtime rather than to the code under test.
-runtime='__asan|__lsan|__ubsan|__sanitizer|__interceptor|__interception|fuzzer::|libFuzzer|in (malloc|calloc|realloc|free|posix_memalign|aligned_alloc)( |$)|operator new|operator delete|libc\.so|libstdc\+\+\.so|libgcc_s|__libc_|__cxa_|std::terminate|in _start|in (raise|abort|gsignal)( |$)'
+runtime='__asan|__lsan|__ubsan|__sanitizer|__interceptor|__interception|fuzzer::|libFuzzer|in (malloc|calloc|realloc|free|posix_memalign|aligned_alloc)( |$)|operator new|operator delete|libc\.so|libm\.so|libstdc\+\+\.so|libgcc_s|__libc_|__cxa_|std::terminate|in _start|in (raise|abort|gsignal)( |$)| (math|sysdeps|nptl|signal|stdlib|csu)/'
 
 # First stack frame after the line matching $2 (an ERE) in report file $1,
-# skipping runtime frames; empty if none.
+# skipping runtime frames; empty if none. A frame of the fuzzer executable
+# without a source location is runtime too (a sanitizer interceptor such as
+# strdup, or libFuzzer): our code is always built with -g.
 first_frame() {
-  awk -v start="$2" -v runtime="$runtime" '
+  awk -v start="$2" -v runtime="$runtime" -v exe="($(readlink -f "$fuzzer")+0x" '
     !found && $0 ~ start { found = 1; next }
-    found && /^[[:space:]]*#[0-9]+ / { in_stack = 1; if ($0 !~ runtime) { sub(/^[[:space:]]+/, ""); print; exit } ; next }
+    found && /^[[:space:]]*#[0-9]+ / {
+      in_stack = 1
+      if ($0 !~ runtime && index($0, exe) == 0) { sub(/^[[:space:]]+/, ""); print; exit }
+      next
+    }
     found && in_stack && !/^[[:space:]]*#[0-9]+ / { exit }
   ' "$1"
 }

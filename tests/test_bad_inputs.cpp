@@ -241,6 +241,7 @@ TEST(BadInputs, BadOverrides) {
        "material.friction=0.2 0.3"},
       {"unterminated array", "", "thermal.gradient", "not a TOML value, so read as the string",
        "thermal.gradient=[1, 0"},
+      {"override value that is not UTF-8", "", "output.file", "the value is not valid UTF-8", "output.file=a\xff.h5"},
       {"yes for a boolean", "", "material.rolling", "expected a boolean (true or false), got a string",
        "material.rolling=yes"},
       {"integer beyond 64 bits", "", "grains.seed", "expected an integer, got a string",
@@ -338,6 +339,10 @@ TEST(BadInputs, MissingSectionsAndKeysTakeDefaults) {
          EXPECT_FALSE(c.thermal.enabled);
          EXPECT_EQ(c.thermal.integrator, "cvode");
        }},
+      {"UTF-8 bare-string override",
+       "",
+       {"output.file=r\u00e9sum\u00e9 \u00b5s.h5"},
+       [](const Config& c) { EXPECT_EQ(c.output.file, "r\u00e9sum\u00e9 \u00b5s.h5"); }},
       {"UTF-8 byte order mark",
        "\xEF\xBB\xBFmaterial.friction = 0.2\n",
        {},

@@ -8,6 +8,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -422,6 +423,40 @@ std::string printable(std::string_view s) {
 
 // ---------------------------------------------------------------- overrides
 
+// Well-formed UTF-8 (no overlong forms, surrogates or code points above
+// U+10FFFF), as TOML requires of every string; toml++ checks the file, this
+// checks the bare-string fallback of an override.
+bool valid_utf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto b0 = static_cast<unsigned char>(s[i]);
+    if (b0 < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t n = 0;
+    std::uint32_t cp = 0, min = 0;
+    if ((b0 & 0xE0) == 0xC0) {
+      n = 1, cp = b0 & 0x1Fu, min = 0x80;
+    } else if ((b0 & 0xF0) == 0xE0) {
+      n = 2, cp = b0 & 0x0Fu, min = 0x800;
+    } else if ((b0 & 0xF8) == 0xF0) {
+      n = 3, cp = b0 & 0x07u, min = 0x10000;
+    } else {
+      return false;
+    }
+    if (i + n >= s.size()) return false;  // truncated sequence
+    for (std::size_t k = 1; k <= n; ++k) {
+      const auto b = static_cast<unsigned char>(s[i + k]);
+      if ((b & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (b & 0x3Fu);
+    }
+    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
 std::string trim(std::string_view s) {
   const auto b = s.find_first_not_of(" \t");
   if (b == std::string_view::npos) return {};
@@ -484,6 +519,9 @@ OverrideNotes apply_overrides(toml::table& doc, const std::vector<std::string>& 
       const std::string line = "v = " + value;
       parsed = toml::parse(std::string_view(line), std::string_view("override"));
     } catch (const toml::parse_error&) {
+      if (!valid_utf8(value)) {
+        throw ConfigError(key, "malformed override '" + shown + "': the value is not valid UTF-8");
+      }
       parsed = toml::table{{"v", value}};  // bare string
       bare = true;
     }
@@ -605,7 +643,11 @@ void check_steps(const char* key, double value, double per_step, double limit, c
 }
 
 void check_derived(const Config& c) {
-  const DerivedParameters d = derive_parameters(c);
+  // With restitution 1 the damping ratio is 0 without the root search (which
+  // takes 0.1 s and more); nothing checked here depends on it.
+  Config undamped = c;
+  undamped.material.restitution = 1.0;
+  const DerivedParameters d = derive_parameters(undamped);
   const std::string range = " (out of the floating-point range)";
   if (!usable(d.grain_mass)) {
     throw ConfigError("grains.diameter", "with material.density = " + format_number(c.material.density) +
