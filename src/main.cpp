@@ -7,6 +7,9 @@
 #include <tuple>
 
 #include "granheat/app/batch.hpp"
+#ifdef GRANHEAT_HAVE_MPI
+#include "granheat/app/batch_mpi.hpp"
+#endif
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/config.hpp"
@@ -34,7 +37,9 @@ int main(int argc, char** argv) {
   std::string sweep_path, shard = "0/1";
   granheat::BatchOptions batch_options;
   bool summary_only = false;
-  auto* batch = app.add_subcommand("batch", "run a parameter sweep (one process per run), then summarise it");
+  auto* batch = app.add_subcommand("batch",
+                                   "run a parameter sweep (one process per run), then summarise it; under "
+                                   "`mpirun -np R` (GRANHEAT_MPI builds) the runs are spread over the R ranks");
   batch->add_option("sweep", sweep_path, "sweep file (TOML)")->required();
   batch->add_option("-j,--jobs", batch_options.jobs, "runs at a time on this machine")->check(CLI::PositiveNumber);
   batch->add_option("--shard", shard, "run only shard i of n (runs r with r mod n == i), e.g. for Slurm arrays");
@@ -48,6 +53,11 @@ int main(int argc, char** argv) {
       throw granheat::ConfigError("config", "run needs a CONFIG file or --restart CHECKPOINT");
     if (*run) granheat::install_stop_handlers();
     if (*batch) {
+#ifdef GRANHEAT_HAVE_MPI
+      // Under mpirun with more than one rank: the runs are spread over the ranks.
+      granheat::MpiBatch mpi;
+      if (mpi.parallel()) return mpi.batch_main(sweep_path, shard, batch_options, summary_only, std::cerr);
+#endif
       const granheat::Sweep sweep = granheat::load_sweep(sweep_path);
       std::tie(batch_options.shard_index, batch_options.shard_count) = granheat::parse_shard(shard);
       granheat::BatchReport report;

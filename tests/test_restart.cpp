@@ -82,8 +82,11 @@ void expect_same_tree(const io::Hdf5File& a, const io::Hdf5File& b, const std::s
       continue;
     }
     ASSERT_EQ(sa, sb) << path;
-    for (std::size_t k = 0; k < x.size(); ++k)
-      if (!(std::isnan(x[k]) && std::isnan(y[k]))) ASSERT_EQ(x[k], y[k]) << path << "[" << k << "]";
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      if (!(std::isnan(x[k]) && std::isnan(y[k]))) {
+        ASSERT_EQ(x[k], y[k]) << path << "[" << k << "]";
+      }
+    }
   }
 }
 

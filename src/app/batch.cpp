@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <list>
 #include <map>
 #include <ostream>
 #include <thread>
@@ -133,43 +135,121 @@ std::string run_status(const std::string& output) {
   }
 }
 
-BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log) {
-  if (options.jobs < 1) throw ConfigError("--jobs", "must be at least 1");
-  fs::create_directories(sweep.output_dir);
-  const std::string exe = options.executable.empty() ? self_executable() : options.executable;
-  BatchReport report;
+BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable) {
+  const SweepRun& run = sweep.runs.at(index);
+  const std::string exe = executable.empty() ? self_executable() : executable;
+  const std::string out = run.config.output.file;
+  BatchTask t;
+  t.index = index;
+  t.from_checkpoint = from_checkpoint;
+  t.log_path = log_path(run);
+  if (from_checkpoint) {
+    t.args = {exe, "run", "--restart", checkpoint_path_for(out)};
+  } else {
+    t.args = {exe, "run", sweep.base, "-o", out};
+    for (const auto& o : run.overrides) t.args.insert(t.args.end(), {"--set", o});
+  }
+  return t;
+}
 
-  // What to do with each run of this shard.
-  struct Task {
-    const SweepRun* run;
-    std::vector<std::string> args;
-  };
-  std::deque<Task> queue;
+std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& options, BatchReport& report) {
+  const std::string exe = options.executable.empty() ? self_executable() : options.executable;
+  std::vector<BatchTask> tasks;
   std::vector<std::string> existing;
   for (std::size_t r = 0; r < sweep.runs.size(); ++r) {
     if (static_cast<int>(r % static_cast<std::size_t>(options.shard_count)) != options.shard_index) continue;
-    const SweepRun& run = sweep.runs[r];
-    const std::string out = run.config.output.file;
+    const std::string out = sweep.runs[r].config.output.file;
     const std::string status = run_status(out);
-    const std::string checkpoint = checkpoint_path_for(out);
     if (options.resume && status == "complete") {
       ++report.skipped;
       continue;
     }
     if (status != "missing" && !options.resume && !options.overwrite) existing.push_back(out);
-    Task t{&run, {}};
-    if (options.resume && fs::exists(checkpoint) && (status == "running" || status == "interrupted")) {
-      t.args = {exe, "run", "--restart", checkpoint};
-    } else {
-      t.args = {exe, "run", sweep.base, "-o", out};
-      for (const auto& o : run.overrides) t.args.insert(t.args.end(), {"--set", o});
-    }
-    queue.push_back(std::move(t));
+    const bool restart =
+        options.resume && fs::exists(checkpoint_path_for(out)) && (status == "running" || status == "interrupted");
+    tasks.push_back(make_batch_task(sweep, r, restart, exe));
   }
   if (!existing.empty())
     throw ConfigError("output_dir", std::to_string(existing.size()) + " outputs exist already (e.g. '" +
                                         existing.front() +
                                         "'): pass --resume to continue the sweep or --overwrite to rerun them");
+  return tasks;
+}
+
+namespace {
+
+// How a run's process ended, from its waitpid status.
+BatchOutcome outcome_of(int status, const std::string& log) {
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  BatchOutcome o;
+  if (code == 0) {
+    o.kind = BatchOutcome::kComplete;
+  } else if (code == 128 + SIGTERM || code == 128 + SIGINT) {
+    o.kind = BatchOutcome::kInterrupted;
+  } else {
+    o.kind = BatchOutcome::kFailed;
+    o.error = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) : error_from_log(log);
+  }
+  return o;
+}
+
+}  // namespace
+
+BatchProcess::BatchProcess(const BatchTask& task)
+    : pid_(spawn_logged(task.args, task.log_path)), log_path_(task.log_path) {}
+
+std::optional<BatchOutcome> BatchProcess::poll() {
+  int status = 0;
+  const pid_t done = waitpid(pid_, &status, WNOHANG);
+  if (done == pid_) return outcome_of(status, log_path_);
+  if (done < 0 && errno != EINTR)
+    return BatchOutcome{BatchOutcome::kFailed, std::string("cannot wait for the run: ") + std::strerror(errno)};
+  return std::nullopt;
+}
+
+void BatchProcess::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  ::kill(pid_, SIGTERM);
+}
+
+BatchOutcome execute_batch_task(const BatchTask& task, const std::function<bool()>& should_stop) {
+  BatchProcess process(task);
+  bool stopping = false;
+  for (;;) {
+    if (!stopping && (stop_requested() || (should_stop && should_stop()))) {
+      stopping = true;
+      process.stop();
+    }
+    if (std::optional<BatchOutcome> outcome = process.poll()) return *outcome;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+void log_batch_report(const BatchReport& report, std::ostream& log) {
+  log << "batch: " << report.complete << " complete, " << report.skipped << " skipped, " << report.failed << " failed, "
+      << report.interrupted << " interrupted\n";
+  for (const auto& [name, error] : report.failures) log << "  failed: " << name << ": " << error << "\n";
+}
+
+std::string record_batch_outcome(BatchReport& report, const std::string& run_name, const BatchOutcome& outcome) {
+  switch (outcome.kind) {
+    case BatchOutcome::kComplete: ++report.complete; return "complete";
+    case BatchOutcome::kInterrupted: ++report.interrupted; return "interrupted (resume with --resume)";
+    case BatchOutcome::kFailed: break;
+  }
+  ++report.failed;
+  report.failures.emplace_back(run_name, outcome.error);
+  return "FAILED: " + outcome.error;
+}
+
+BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log) {
+  if (options.jobs < 1) throw ConfigError("--jobs", "must be at least 1");
+  fs::create_directories(sweep.output_dir);
+  BatchReport report;
+  const std::vector<BatchTask> tasks = plan_batch(sweep, options, report);
+  std::deque<const BatchTask*> queue;
+  for (const BatchTask& t : tasks) queue.push_back(&t);
 
   const std::size_t total = queue.size();
   log << "batch " << sweep.path << ": " << sweep.runs.size() << " runs in the sweep, " << total << " to run in shard "
@@ -177,59 +257,44 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
       << options.jobs << " at a time -> " << sweep.output_dir << "\n"
       << std::flush;
   const auto start = std::chrono::steady_clock::now();
-  std::map<pid_t, const SweepRun*> running;
+  std::list<std::pair<BatchProcess, const BatchTask*>> running;
   std::size_t done = 0;
   bool stopping = false;
   while (!queue.empty() || !running.empty()) {
     if (stop_requested() && !stopping) {
       stopping = true;
       log << "stop requested: letting the " << running.size() << " running runs checkpoint\n" << std::flush;
-      for (const auto& [pid, run] : running) ::kill(pid, SIGTERM);
+      for (auto& [process, task] : running) process.stop();
     }
     while (!stopping && !queue.empty() && static_cast<int>(running.size()) < options.jobs) {
-      Task t = std::move(queue.front());
+      const BatchTask* t = queue.front();
       queue.pop_front();
-      const pid_t pid = spawn_logged(t.args, log_path(*t.run));
-      running.emplace(pid, t.run);
-      log << "  start " << t.run->name << (t.args[2] == "--restart" ? " (from its checkpoint)" : "") << "\n"
+      running.emplace_back(BatchProcess(*t), t);
+      log << "  start " << sweep.runs[t->index].name << (t->from_checkpoint ? " (from its checkpoint)" : "") << "\n"
           << std::flush;
     }
     if (stopping && queue.size() > 0) queue.clear();
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid <= 0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      continue;
+    bool ended = false;
+    for (auto it = running.begin(); it != running.end();) {
+      const std::optional<BatchOutcome> outcome = it->first.poll();
+      if (!outcome) {
+        ++it;
+        continue;
+      }
+      ended = true;
+      const std::string& name = sweep.runs[it->second->index].name;
+      it = running.erase(it);
+      ++done;
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const std::string what = record_batch_outcome(report, name, *outcome);
+      const double eta = done < total ? elapsed / static_cast<double>(done) * static_cast<double>(total - done) : 0.0;
+      char line[160];
+      std::snprintf(line, sizeof line, "  [%zu/%zu, %.0f s, eta %.0f s] ", done, total, elapsed, eta);
+      log << line << name << ": " << what << "\n" << std::flush;
     }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const SweepRun* run = it->second;
-    running.erase(it);
-    ++done;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::string what;
-    if (code == 0) {
-      ++report.complete;
-      what = "complete";
-    } else if (code == 128 + SIGTERM || code == 128 + SIGINT) {
-      ++report.interrupted;
-      what = "interrupted (resume with --resume)";
-    } else {
-      ++report.failed;
-      const std::string error =
-          WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) : error_from_log(log_path(*run));
-      report.failures.emplace_back(run->name, error);
-      what = "FAILED: " + error;
-    }
-    const double eta = done < total ? elapsed / static_cast<double>(done) * static_cast<double>(total - done) : 0.0;
-    char line[160];
-    std::snprintf(line, sizeof line, "  [%zu/%zu, %.0f s, eta %.0f s] ", done, total, elapsed, eta);
-    log << line << run->name << ": " << what << "\n" << std::flush;
+    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  log << "batch: " << report.complete << " complete, " << report.skipped << " skipped, " << report.failed << " failed, "
-      << report.interrupted << " interrupted\n";
-  for (const auto& [name, error] : report.failures) log << "  failed: " << name << ": " << error << "\n";
+  log_batch_report(report, log);
   return report;
 }
 

@@ -205,9 +205,9 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
 
 std::string checkpoint_path_for(const std::string& output) { return output + ".ckpt.h5"; }
 
-void write_checkpoint(const std::string& path, const Simulation& sim, const std::string& output,
+void write_checkpoint(const std::string& checkpoint, const Simulation& sim, const std::string& output,
                       const RunProgress& progress) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = checkpoint + ".tmp";
   {
     io::Hdf5File f = io::Hdf5File::create(tmp);
     f.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
@@ -220,8 +220,8 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const std:
     f.flush();
   }
   std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw IoError("cannot move checkpoint '" + tmp + "' to '" + path + "': " + ec.message());
+  std::filesystem::rename(tmp, checkpoint, ec);
+  if (ec) throw IoError("cannot move checkpoint '" + tmp + "' to '" + checkpoint + "': " + ec.message());
 }
 
 CheckpointHeader read_checkpoint_header(const std::string& path) {

@@ -29,8 +29,8 @@ Simulation::Simulation(const Config& config) : config_(config), derived_(derive_
   init();
 }
 
-Simulation::Simulation(const Config& config, Particles particles, const LeesEdwardsCell& cell)
-    : config_(config), derived_(derive_parameters(config)), particles_(std::move(particles)), cell_(cell) {
+Simulation::Simulation(const Config& config, Particles particles, LeesEdwardsCell cell)
+    : config_(config), derived_(derive_parameters(config)), particles_(std::move(particles)), cell_(std::move(cell)) {
   init();
 }
 
@@ -57,7 +57,8 @@ void Simulation::init() {
   }
 }
 
-std::vector<Vec3> Simulation::imposed_gradients(const ThermalConfig& t) {
+std::vector<Vec3> Simulation::imposed_gradients(const ThermalConfig& config) {
+  const ThermalConfig& t = config;
   const Vec3 g(t.gradient[0], t.gradient[1], t.gradient[2]);
   if (!t.measure_tensor) return {g};
   const Real magnitude = g.isZero() ? 1.0 : g.norm();

@@ -68,9 +68,6 @@ OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snaps
 void OutputWriter::append_scalar(const std::string& name, double v) {
   file_.append_row("/timeseries/" + name, std::span<const double>(&v, 1), {});
 }
-void OutputWriter::append_vector(const std::string& name, const Vec3& v) {
-  file_.append_row("/timeseries/" + name, std::span<const double>(v.data(), 3), {3});
-}
 void OutputWriter::append_tensor(const std::string& name, const Mat3& t) {
   const auto a = row_major(t);
   file_.append_row("/timeseries/" + name, a, {3, 3});

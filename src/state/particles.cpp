@@ -8,12 +8,12 @@ namespace granheat {
 
 void Particles::add(const Vec3& x, Real d, Real density, Real ks, Real cp) {
   const Real m = density * std::numbers::pi * d * d * d / 6.0;
-  id.push_back(static_cast<Index>(size()));
+  id.emplace_back(static_cast<Index>(size()));
   position.push_back(x);
-  velocity.push_back(Vec3::Zero());
-  angular_velocity.push_back(Vec3::Zero());
-  force.push_back(Vec3::Zero());
-  torque.push_back(Vec3::Zero());
+  velocity.emplace_back(Vec3::Zero());
+  angular_velocity.emplace_back(Vec3::Zero());
+  force.emplace_back(Vec3::Zero());
+  torque.emplace_back(Vec3::Zero());
   diameter.push_back(d);
   mass.push_back(m);
   inertia.push_back(m * d * d / 10.0);

@@ -131,9 +131,10 @@ struct CvodeThermalIntegrator::Impl {
   }
 };
 
-CvodeThermalIntegrator::CvodeThermalIntegrator(Real rtol, Real atol) : impl_(std::make_unique<Impl>()) {
-  impl_->rtol = rtol;
-  impl_->atol = atol;
+CvodeThermalIntegrator::CvodeThermalIntegrator(Real relative_tolerance, Real absolute_tolerance)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->rtol = relative_tolerance;
+  impl_->atol = absolute_tolerance;
 }
 
 CvodeThermalIntegrator::~CvodeThermalIntegrator() = default;

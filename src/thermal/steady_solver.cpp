@@ -126,12 +126,13 @@ void SteadyThermalSolver::advance(ThermalState& s, const ThermalNetwork& net, co
       if (dirichlet[i]) b[j] += h * th[i];
     }
     for (std::size_t i = 0; i < n; ++i) {
+      Real& bi = b[static_cast<Eigen::Index>(i)];
       if (dirichlet[i]) {
-        b[i] = th[i];
+        bi = th[i];
         continue;
       }
-      b[i] += s.source[i] + s.ambient_conductance[i] * (s.ambient_temperature - g.dot(x[i]));
-      if (floating(i)) b[i] -= s.capacity[i] * cluster_power[root[i]] / cluster_capacity[root[i]];
+      bi += s.source[i] + s.ambient_conductance[i] * (s.ambient_temperature - g.dot(x[i]));
+      if (floating(i)) bi -= s.capacity[i] * cluster_power[root[i]] / cluster_capacity[root[i]];
     }
     theta = solver.solve(b);
     // One step of iterative refinement against the assembled system.

@@ -8,7 +8,10 @@
 // row per run: parameters, status, and the steady-state mean and standard
 // error (autocorrelation-corrected) of every timeseries quantity and
 // tensor component.
+#include <cstddef>
+#include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +36,53 @@ struct BatchReport {
 std::pair<int, int> parse_shard(const std::string& text);
 
 BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log);
+
+// Building blocks of run_batch, shared with the MPI batch (batch_mpi.hpp).
+//
+// One run to do: run `index` of the sweep, fresh or continued from its
+// checkpoint, as the process `args` (log in log_path).
+struct BatchTask {
+  std::size_t index = 0;
+  bool from_checkpoint = false;
+  std::vector<std::string> args;
+  std::string log_path;
+};
+// How a run's process ended.
+struct BatchOutcome {
+  enum Kind { kComplete = 0, kFailed = 1, kInterrupted = 2 } kind = kFailed;
+  std::string error;  // kFailed: the run's error message (from its log)
+};
+
+// The task of sweep run `index` (fresh, or --restart from its checkpoint),
+// run by `executable` (empty: this process's).
+BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable);
+// The tasks of this shard, in sweep order; complete runs skipped with
+// --resume are counted in report.skipped. Throws ConfigError if outputs exist
+// and neither resume nor overwrite is set.
+std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& options, BatchReport& report);
+// A task's process: started by the constructor (throws IoError if it cannot
+// be), polled until it ends.
+class BatchProcess {
+ public:
+  explicit BatchProcess(const BatchTask& task);
+  // The outcome once the process has ended (reaped), nothing before.
+  std::optional<BatchOutcome> poll();
+  // Sends SIGTERM (once): the run checkpoints and ends interrupted.
+  void stop();
+
+ private:
+  int pid_ = -1;
+  std::string log_path_;
+  bool stopped_ = false;
+};
+// Runs one task to its end (its process's stdout and stderr go to its log).
+// When a stop is requested (stop_requested(), or should_stop() if given),
+// the run is stopped (BatchProcess::stop) and waited for.
+BatchOutcome execute_batch_task(const BatchTask& task, const std::function<bool()>& should_stop = {});
+// Counts an outcome in the report; returns the log text ("complete", ...).
+std::string record_batch_outcome(BatchReport& report, const std::string& run_name, const BatchOutcome& outcome);
+// The closing lines of a batch log: counts, then one line per failed run.
+void log_batch_report(const BatchReport& report, std::ostream& log);
 
 // Writes OUTPUT_DIR/summary.csv and summary.h5 from the outputs present.
 void write_batch_summary(const Sweep& sweep, std::ostream& log);

@@ -29,7 +29,7 @@ struct CheckpointHeader {
 
 std::string checkpoint_path_for(const std::string& output);
 
-void write_checkpoint(const std::string& path, const Simulation& sim, const std::string& output,
+void write_checkpoint(const std::string& checkpoint, const Simulation& sim, const std::string& output,
                       const RunProgress& progress);
 // Reads the header (config, output path, progress) of a checkpoint.
 CheckpointHeader read_checkpoint_header(const std::string& path);

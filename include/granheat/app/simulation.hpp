@@ -37,7 +37,7 @@ class Simulation {
   // Builds the loose random sample of the config (seeded).
   explicit Simulation(const Config& config);
   // Uses the given grains and cell (tests, lattices, restarts).
-  Simulation(const Config& config, Particles particles, const LeesEdwardsCell& cell);
+  Simulation(const Config& config, Particles particles, LeesEdwardsCell cell);
 
   // Compression of the loose sample to the target stress, then relaxation at
   // constant sigma_yy. `report` is called now and then with the phase state.

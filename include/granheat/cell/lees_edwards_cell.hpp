@@ -10,6 +10,7 @@
 // relative velocity of a pair also carries the affine dilation rate
 // (dLy/dt / Ly) r_y e_y, which includes the dLy/dt jump across the boundary.
 #include <cmath>
+#include <utility>
 
 #include "granheat/core/types.hpp"
 
@@ -23,7 +24,7 @@ struct PairImage {
 class LeesEdwardsCell {
  public:
   LeesEdwardsCell() = default;
-  LeesEdwardsCell(const Vec3& lengths, Real shear_rate) : length_(lengths), shear_rate_(shear_rate) {}
+  LeesEdwardsCell(Vec3 lengths, Real shear_rate) : length_(std::move(lengths)), shear_rate_(shear_rate) {}
 
   [[nodiscard]] const Vec3& lengths() const { return length_; }
   [[nodiscard]] Real volume() const { return length_.prod(); }

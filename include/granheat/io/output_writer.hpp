@@ -40,7 +40,6 @@ class OutputWriter {
 
  private:
   void append_scalar(const std::string& name, double v);
-  void append_vector(const std::string& name, const Vec3& v);
   void append_tensor(const std::string& name, const Mat3& t);
   void append_thermal(const ThermalMeasurement& t);
   explicit OutputWriter(io::Hdf5File file) : file_(std::move(file)) {}

@@ -55,7 +55,7 @@ std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& 
 class ExplicitThermalIntegrator final : public ThermalIntegrator {
  public:
   explicit ExplicitThermalIntegrator(long fixed_substeps = 0) : fixed_substeps_(fixed_substeps) {}
-  void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+  void advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "explicit"; }
 
@@ -66,7 +66,7 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
 
 class SteadyThermalSolver final : public ThermalIntegrator {
  public:
-  void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+  void advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "steady"; }
 };
@@ -77,7 +77,7 @@ class CvodeThermalIntegrator final : public ThermalIntegrator {
   ~CvodeThermalIntegrator() override;
   CvodeThermalIntegrator(const CvodeThermalIntegrator&) = delete;
   CvodeThermalIntegrator& operator=(const CvodeThermalIntegrator&) = delete;
-  void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
+  void advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "cvode"; }
   struct Impl;
