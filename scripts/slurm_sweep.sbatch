@@ -8,6 +8,16 @@
 # are skipped, killed or timed-out runs continue from their checkpoints.
 # After all tasks finish, rebuild the summary over every shard's outputs:
 #   build/granheat batch validation/mu_series.toml --summary-only
+#
+# MPI alternative to the array (granheat built with GRANHEAT_MPI, see the
+# README): one job whose ranks take the runs one at a time as they become
+# idle, so long and short runs balance; rank 0 writes the summary at the end.
+# Replace the #SBATCH lines and the exec line below by, e.g.,
+#   #SBATCH --ntasks=32 --cpus-per-task=1 --time=24:00:00 --signal=TERM@120
+#   export OMP_NUM_THREADS="${SLURM_CPUS_PER_TASK:-1}"
+#   exec mpirun "$GRANHEAT" batch "$SWEEP" --resume   # or: srun --mpi=pmix ...
+# (no --jobs, no --shard: one run per rank at a time; resubmit to continue).
+# Slurm's SIGTERM reaches the ranks, which stop the batch cleanly.
 #SBATCH --job-name=granheat-sweep
 #SBATCH --cpus-per-task=2
 #SBATCH --time=24:00:00

@@ -32,7 +32,7 @@ bool launched_by_mpi();
 
 class MpiBatch {
  public:
-  MpiBatch();  // MPI_Init when launched_by_mpi(), else a world of one
+  MpiBatch();   // MPI_Init when launched_by_mpi(), else a world of one
   ~MpiBatch();  // MPI_Finalize
   MpiBatch(const MpiBatch&) = delete;
   MpiBatch& operator=(const MpiBatch&) = delete;
