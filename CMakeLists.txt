@@ -14,6 +14,11 @@ option(GRANHEAT_NATIVE "Compile for the host CPU (-march=native)" OFF)
 option(GRANHEAT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(GRANHEAT_WERROR "Treat warnings in the project's own code as errors" OFF)
 option(GRANHEAT_TESTS "Build the unit tests" ON)
+# MPI batch mode (mpirun -np R granheat batch): AUTO builds it when an MPI
+# (Debian: libopenmpi-dev) is found, except with GRANHEAT_SANITIZE or
+# GRANHEAT_FUZZ; ON requires it; OFF leaves it out.
+set(GRANHEAT_MPI AUTO CACHE STRING "MPI batch mode: AUTO (if MPI is found), ON, OFF")
+set_property(CACHE GRANHEAT_MPI PROPERTY STRINGS AUTO ON OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode sunlinsolklu sunmatrixsparse nvecserial)
@@ -28,7 +33,7 @@ if(GRANHEAT_WERROR)
 endif()
 
 file(GLOB_RECURSE GRANHEAT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
+list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp ${PROJECT_SOURCE_DIR}/src/app/batch_mpi.cpp)
 
 add_library(granheat_core STATIC ${GRANHEAT_SOURCES})
 target_include_directories(granheat_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
@@ -45,6 +50,9 @@ target_compile_options(granheat_core PRIVATE ${GRANHEAT_WARNINGS})
 if(GRANHEAT_NATIVE)
   target_compile_options(granheat_core PUBLIC -march=native)
 endif()
+# sqrt and friends without errno: the compiler then emits the bare sqrtsd and
+# may drop unused results (no finite-input behaviour changes).
+target_compile_options(granheat_core PUBLIC -fno-math-errno)
 # ASan + UBSan for everything that links granheat_core; every UBSan report is
 # fatal (-fno-sanitize-recover=all), so a test with undefined behaviour fails.
 # _GLIBCXX_ASSERTIONS adds libstdc++'s cheap bounds and precondition checks
@@ -59,6 +67,36 @@ add_executable(granheat src/main.cpp)
 target_link_libraries(granheat PRIVATE granheat_core CLI11::CLI11)
 target_compile_options(granheat PRIVATE ${GRANHEAT_WARNINGS})
 
+# MPI batch: only src/app/batch_mpi.cpp sees mpi.h, only granheat links MPI
+# (granheat_core, the tests and the rest stay MPI-free; HDF5 stays serial).
+string(TOUPPER "${GRANHEAT_MPI}" GRANHEAT_MPI_MODE)
+set(GRANHEAT_MPI_ENABLED OFF)
+if(GRANHEAT_MPI_MODE STREQUAL "ON")
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  set(GRANHEAT_MPI_ENABLED ON)
+elseif(GRANHEAT_MPI_MODE STREQUAL "AUTO" AND (GRANHEAT_SANITIZE OR GRANHEAT_FUZZ))
+  # OpenMPI's own allocations at MPI_Init are reported by LeakSanitizer.
+  message(STATUS "GRANHEAT_MPI=AUTO: off in sanitizer / fuzzer builds (OpenMPI trips LeakSanitizer)")
+elseif(GRANHEAT_MPI_MODE STREQUAL "AUTO")
+  find_package(MPI QUIET COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(GRANHEAT_MPI_ENABLED ON)
+  else()
+    message(STATUS "GRANHEAT_MPI=AUTO: no MPI found (Debian: libopenmpi-dev openmpi-bin), "
+                   "building without the MPI batch mode")
+  endif()
+elseif(NOT GRANHEAT_MPI_MODE STREQUAL "OFF")
+  message(FATAL_ERROR "GRANHEAT_MPI must be AUTO, ON or OFF, got '${GRANHEAT_MPI}'")
+endif()
+if(GRANHEAT_MPI_ENABLED)
+  message(STATUS "MPI batch mode: ON (MPI ${MPI_CXX_VERSION}, launcher ${MPIEXEC_EXECUTABLE})")
+  add_library(granheat_mpi STATIC ${PROJECT_SOURCE_DIR}/src/app/batch_mpi.cpp)
+  target_link_libraries(granheat_mpi PUBLIC granheat_core PRIVATE MPI::MPI_CXX)
+  target_compile_options(granheat_mpi PRIVATE ${GRANHEAT_WARNINGS})
+  target_link_libraries(granheat PRIVATE granheat_mpi)
+  target_compile_definitions(granheat PRIVATE GRANHEAT_HAVE_MPI)
+endif()
+
 if(GRANHEAT_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -70,6 +108,10 @@ if(GRANHEAT_TESTS)
   target_compile_definitions(granheat_tests PRIVATE
     GRANHEAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GRANHEAT_BINARY="$<TARGET_FILE:granheat>")
+  if(GRANHEAT_MPI_ENABLED)
+    # The MPI batch test runs granheat under this launcher (no MPI linked here).
+    target_compile_definitions(granheat_tests PRIVATE GRANHEAT_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
   add_dependencies(granheat_tests granheat)
   gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
 endif()

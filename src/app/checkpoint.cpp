@@ -201,6 +201,7 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   // in contact, and pairs not in contact carry none, so the forces (summed
   // in the same sorted pair order) continue bitwise.
   rebuild_neighbors();
+  network_current_ = false;  // recomputed from the restored positions when needed
 }
 
 std::string checkpoint_path_for(const std::string& output) { return output + ".ckpt.h5"; }

@@ -1,5 +1,7 @@
 #include "granheat/app/simulation.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -47,14 +49,24 @@ void Simulation::init() {
   control_.damping_ratio = config_.cell.damping_ratio;
   // Compression at an inertial number of 0.01 far from the target.
   compression_rate_ = 0.01 * std::sqrt(d * derived_.normal_stress / derived_.grain_mass);
+  threads_ = config_.numerics.threads > 0 ? config_.numerics.threads : omp_get_max_threads();
   rebuild_neighbors();
   init_thermal();
   if (thermal_integrator_) {
     NetworkRecorder record_network{&network_};
     compute_contact_forces(particles_, cell_, table_, model_, 0.0, record_network);
+    network_current_ = true;
   } else {
     compute_contact_forces(particles_, cell_, table_, model_, 0.0);
   }
+}
+
+const ThermalNetwork& Simulation::thermal_network() const {
+  if (!network_current_) {
+    record_conduction_network(particles_, cell_, table_, network_);
+    network_current_ = true;
+  }
+  return network_;
 }
 
 std::vector<Vec3> Simulation::imposed_gradients(const ThermalConfig& config) {
@@ -82,6 +94,7 @@ void Simulation::init_thermal() {
       thermal_.field(f)[i] = t.initial_temperature - thermal_.gradient[f].dot(particles_.position[i]);
   thermal_.ambient_temperature = t.ambient_temperature;
   thermal_integrator_ = make_thermal_integrator(t);
+  explicit_integrator_ = dynamic_cast<ExplicitThermalIntegrator*>(thermal_integrator_.get());
   peculiar_velocity_.resize(n);
   heat_deposit_.assign(n, 0.0);
   if (config_.material.thermal_expansion != 0.0) reference_diameter_ = particles_.diameter;
@@ -123,6 +136,7 @@ void Simulation::account_energy(const ContactPassTotals& totals) {
 void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator) {
   if (!thermal_integrator_) throw ConfigError("thermal.enabled", "the thermal model is off");
   thermal_integrator_ = std::move(integrator);
+  explicit_integrator_ = dynamic_cast<ExplicitThermalIntegrator*>(thermal_integrator_.get());
 }
 
 void Simulation::advance_thermal(Real dt) {
@@ -136,7 +150,7 @@ void Simulation::advance_thermal(Real dt) {
       // this pass): a grain without contacts would gain or lose its share for
       // ever, and the packing would carry less than slab_power.
       const Real ly = cell_.lengths().y();
-      const std::vector<char> conducting = conducting_grains(network_, n);
+      const std::vector<char> conducting = conducting_grains(thermal_network(), n);
       Real source_volume = 0.0, sink_volume = 0.0;
       auto in = [&](std::size_t i, Real from, Real to) {
         const Real y = particles_.position[i].y() / ly;
@@ -171,7 +185,12 @@ void Simulation::advance_thermal(Real dt) {
     peculiar_velocity_[i] = particles_.velocity[i];
     peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
   }
-  thermal_integrator_->advance(thermal_, network_, particles_.position, peculiar_velocity_, dt);
+  // Fused: one Euler step with the inflows of the last pass, unless the step
+  // needs sub-cycling; otherwise the integrator over the network.
+  if (!(fused_flows_ && explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_,
+                                                                 particles_.position, peculiar_velocity_, dt)))
+    thermal_integrator_->advance(thermal_, thermal_network(), particles_.position, peculiar_velocity_, dt);
+  fused_flows_ = false;
   if (!reference_diameter_.empty()) {
     // Thermal expansion of field 0's temperature, mass kept (the density follows).
     const Real alpha = config_.material.thermal_expansion, t0 = config_.thermal.initial_temperature;
@@ -186,7 +205,7 @@ void Simulation::advance_thermal(Real dt) {
 
 ThermalMeasurement Simulation::measure_thermal() const {
   if (!thermal_integrator_) return {};
-  ThermalMeasurement m = measure_heat_flux(thermal_, network_, particles_, cell_);
+  ThermalMeasurement m = measure_heat_flux(thermal_, thermal_network(), particles_, cell_);
   const auto bins = static_cast<std::size_t>(config_.output.profile_bins);
   if (bins > 0) {
     // Over the grains that conduct: a grain without contacts (rattler) is
@@ -194,7 +213,7 @@ ThermalMeasurement Simulation::measure_thermal() const {
     // would bias every bin towards its initial value.
     std::vector<Real> sum(bins, 0.0), count(bins, 0.0);
     const Real ly = cell_.lengths().y();
-    const std::vector<char> conducting = conducting_grains(network_, particles_.size());
+    const std::vector<char> conducting = conducting_grains(thermal_network(), particles_.size());
     for (std::size_t i = 0; i < particles_.size(); ++i) {
       if (conducting[i] == 0) continue;
       const auto b =

@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "granheat/core/error.hpp"
@@ -17,31 +19,68 @@ void add_advection(const ThermalState& s, const std::vector<Vec3>& advection, st
   }
 }
 
-void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
-                                        const std::vector<Vec3>& advection, Real dt) {
-  const Real stable = explicit_stable_step(s, net);
-  long n = fixed_substeps_;
-  if (n == 0) {
-    // Automatic sub-cycling at 90% of the Gershgorin bound.
-    n = std::isfinite(stable) ? std::max(1L, static_cast<long>(std::ceil(dt / (0.9 * stable)))) : 1;
-  } else if (dt / static_cast<Real>(n) > stable) {
-    throw NumericalError("explicit thermal step " + std::to_string(dt / static_cast<Real>(n)) +
+long ExplicitThermalIntegrator::substeps(Real stable, Real dt) const {
+  if (fixed_substeps_ == 0)  // automatic sub-cycling at 90% of the Gershgorin bound
+    return std::isfinite(stable) ? std::max(1L, static_cast<long>(std::ceil(dt / (0.9 * stable)))) : 1;
+  if (dt / static_cast<Real>(fixed_substeps_) > stable) {
+    throw NumericalError("explicit thermal step " + std::to_string(dt / static_cast<Real>(fixed_substeps_)) +
                          " exceeds the stability bound min C/sum H = " + std::to_string(stable) +
                          " of the current network: set thermal.substeps = 0 (automatic) or >= " +
                          std::to_string(static_cast<long>(std::ceil(dt / stable))));
   }
-  const Real h = dt / static_cast<Real>(n);
-  for (long k = 0; k < n; ++k) {
-    conduction_rates(s, net, x, rate_);
-    add_advection(s, advection, rate_);
-    for (std::size_t i = 0; i < rate_.size(); ++i) s.theta[i] += h * rate_[i];
-  }
+  return fixed_substeps_;
+}
+
+void ExplicitThermalIntegrator::record(long n, Real stable) {
   ++stats_.calls;
   stats_.steps += n;
   stats_.rhs_evaluations += n;
   stats_.max_substeps = std::max(stats_.max_substeps, n);
   if (std::isfinite(stable) && (stats_.min_stable_step == 0 || stable < stats_.min_stable_step))
     stats_.min_stable_step = stable;
+}
+
+void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
+                                        const std::vector<Vec3>& advection, Real dt) {
+  const Real stable = explicit_stable_step(s, net);
+  const long n = substeps(stable, dt);
+  const Real h = dt / static_cast<Real>(n);
+  for (long k = 0; k < n; ++k) {
+    conduction_rates(s, net, x, rate_);
+    add_advection(s, advection, rate_);
+    for (std::size_t i = 0; i < rate_.size(); ++i) s.theta[i] += h * rate_[i];
+  }
+  record(n, stable);
+}
+
+bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& inflow,
+                                                   const std::vector<Real>& conductance_sum, const std::vector<Vec3>& x,
+                                                   const std::vector<Vec3>& advection, Real dt) {
+  const std::size_t n = s.grains;
+  // Gershgorin bound min C_i / (sum_c H_c + h_i), as explicit_stable_step.
+  Real stable = std::numeric_limits<Real>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real sum_h = s.ambient_conductance[i] + conductance_sum[i];
+    if (!s.fixed[i] && sum_h > 0.0) stable = std::min(stable, s.capacity[i] / sum_h);
+  }
+  if (substeps(stable, dt) != 1) return false;
+  // The rates of conduction_rates + add_advection, then one Euler step.
+  for (std::size_t f = 0; f < s.fields(); ++f) {
+    const Vec3& g = s.gradient[f];
+    const Real* q = inflow.data() + f * n;
+    Real* th = s.field(f);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (s.fixed[i]) continue;
+      Real rate = q[i] + s.source[i];
+      if (s.ambient_conductance[i] > 0.0)
+        rate += s.ambient_conductance[i] * (s.ambient_temperature - g.dot(x[i]) - th[i]);
+      rate /= s.capacity[i];
+      if (!advection.empty()) rate -= g.dot(advection[i]);
+      th[i] += dt * rate;
+    }
+  }
+  record(1, stable);
+  return true;
 }
 
 std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& c) {

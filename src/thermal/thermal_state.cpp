@@ -1,6 +1,7 @@
 #include "granheat/thermal/thermal_state.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace granheat {
@@ -30,6 +31,21 @@ void conduction_rates(const ThermalState& s, const ThermalNetwork& net, const st
         q[i] += s.ambient_conductance[i] * (s.ambient_temperature - s.gradient[f].dot(positions[i]) - th[i]);
       q[i] /= s.capacity[i];
     }
+  }
+}
+
+void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, const ContactTable& table,
+                               ThermalNetwork& network) {
+  network.clear();
+  for (std::size_t c = 0; c < table.size(); ++c) {
+    const Index i = table.first[c], j = table.second[c];
+    const PairImage img = cell.nearest_image(p.position[i], p.position[j]);
+    const Real dist2 = img.branch.squaredNorm();
+    const Real reach = 0.5 * p.diameter[i] + 0.5 * p.diameter[j];  // as in the contact pass
+    if (dist2 >= reach * reach) continue;
+    const Real overlap = reach - std::sqrt(dist2);
+    const Real a = contact::contact_radius(contact::pair_diameter(p.diameter[i], p.diameter[j]), overlap);
+    network.push_back(i, j, contact::conductance(a, p.conductivity[i], p.conductivity[j]), img.branch);
   }
 }
 

@@ -7,12 +7,17 @@
 //   drift + wrap -> neighbour list check/rebuild -> contact pass -> half kick
 //   -> thermal advance (every thermal.solve_every steps, over that many dt)
 // The cell moves with the stress of the previous contact pass. With the
-// thermal model on, the same contact pass records the conductance network
-// (thermal_state.hpp), and the temperatures are advanced over it with the
-// configured integrator (thermal_integrator.hpp) from the first step on,
-// preparation included.
+// thermal model on, the temperatures are advanced with the configured
+// integrator (thermal_integrator.hpp) from the first step on, preparation
+// included. The explicit integrator takes the conductive inflows the same
+// contact pass accumulated (ConductionInPass: no second pass over the
+// contacts); cvode and steady take the conductance network the pass records
+// (thermal_state.hpp). The contact pass runs on numerics.threads OpenMP
+// threads (forces/threaded_contact_pass.hpp), except on measured steps,
+// whose observers run in one thread.
 #include <functional>
 #include <memory>
+#include <type_traits>
 
 #include "granheat/app/simulation_phase.hpp"
 #include "granheat/cell/lees_edwards_cell.hpp"
@@ -21,6 +26,7 @@
 #include "granheat/contact/contact_table.hpp"
 #include "granheat/core/timers.hpp"
 #include "granheat/forces/contact_pass.hpp"
+#include "granheat/forces/threaded_contact_pass.hpp"
 #include "granheat/integrate/velocity_verlet.hpp"
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/measure/heat_flux.hpp"
@@ -89,8 +95,11 @@ class Simulation {
   [[nodiscard]] bool thermal_enabled() const { return thermal_integrator_ != nullptr; }
   [[nodiscard]] ThermalState& thermal() { return thermal_; }
   [[nodiscard]] const ThermalState& thermal() const { return thermal_; }
-  // The conducting contacts of the last contact pass.
-  [[nodiscard]] const ThermalNetwork& thermal_network() const { return network_; }
+  // The conducting contacts of the last contact pass (recomputed from the
+  // current positions when that pass did not record them).
+  [[nodiscard]] const ThermalNetwork& thermal_network() const;
+  // OpenMP threads of the contact pass (numerics.threads; 0: OpenMP default).
+  [[nodiscard]] int threads() const { return threads_; }
   [[nodiscard]] ThermalIntegrator* thermal_integrator() { return thermal_integrator_.get(); }
   void set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator);
   // Heat fluxes and direct conductivity over the last contact pass.
@@ -140,8 +149,15 @@ class Simulation {
   Real last_sigma_yy_ = 0.0, last_pressure_ = 0.0;
   long steps_ = 0;
   ThermalState thermal_;
-  ThermalNetwork network_;
+  mutable ThermalNetwork network_;
+  mutable bool network_current_ = false;  // network_ is that of the last contact pass
   std::unique_ptr<ThermalIntegrator> thermal_integrator_;
+  ExplicitThermalIntegrator* explicit_integrator_ = nullptr;  // thermal_integrator_ when explicit
+  ThreadedContactPass pass_;
+  int threads_ = 1;
+  bool fused_flows_ = false;              // the last pass accumulated heat_inflow_ for the thermal step
+  std::vector<Real> heat_inflow_;         // fused conduction: fields * grains
+  std::vector<Real> conductance_sum_;     // fused conduction: sum_c H_c per grain
   std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
   std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
   std::vector<Real> reference_diameter_;  // thermal expansion: diameters at the initial temperature
@@ -165,21 +181,43 @@ ContactPassTotals Simulation::step(Observer&& observe) {
     if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth)) rebuild_neighbors();
   }
   ContactPassTotals totals;
+  const bool thermal_step = thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0;
   {
     auto t = timers_.time(Phase::Contacts);
-    if (thermal_integrator_ && config_.heating.shear_heating) {
-      network_.clear();
-      NetworkRecorder record_network{&network_};
-      HeatDeposit deposit{this};
-      auto all = observe_all(observe, record_network, deposit);
-      totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, all);
-    } else if (thermal_integrator_) {
-      network_.clear();
-      NetworkRecorder record_network{&network_};
-      auto both = observe_all(observe, record_network);
-      totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, both);
+    if constexpr (!std::is_same_v<std::remove_cvref_t<Observer>, NoObserver>) {
+      // A measured step: one thread, the caller's observers plus the network.
+      fused_flows_ = false;
+      if (thermal_integrator_ && config_.heating.shear_heating) {
+        network_.clear();
+        NetworkRecorder record_network{&network_};
+        HeatDeposit deposit{this};
+        auto all = observe_all(observe, record_network, deposit);
+        totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, all);
+      } else if (thermal_integrator_) {
+        network_.clear();
+        NetworkRecorder record_network{&network_};
+        auto both = observe_all(observe, record_network);
+        totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, both);
+      } else {
+        totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, observe);
+      }
+      network_current_ = thermal_integrator_ != nullptr;
     } else {
-      totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, observe);
+      ThreadedPassRequest request;
+      request.threads = threads_;
+      // The explicit integrator's inflows come with the forces; the others
+      // (and the slab sources, which need the conducting grains) use the network.
+      fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0);
+      if (fused_flows_) {
+        request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains};
+        request.inflow = &heat_inflow_;
+        request.conductance_sum = &conductance_sum_;
+      }
+      const bool record = thermal_step && !fused_flows_;
+      if (record) request.network = &network_;
+      if (thermal_integrator_ && config_.heating.shear_heating) request.heat_deposit = &heat_deposit_;
+      totals = pass_.run(particles_, cell_, table_, model_, dt_, request);
+      network_current_ = record;
     }
   }
   {

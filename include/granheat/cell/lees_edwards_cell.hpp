@@ -24,7 +24,8 @@ struct PairImage {
 class LeesEdwardsCell {
  public:
   LeesEdwardsCell() = default;
-  LeesEdwardsCell(Vec3 lengths, Real shear_rate) : length_(std::move(lengths)), shear_rate_(shear_rate) {}
+  LeesEdwardsCell(Vec3 lengths, Real shear_rate)
+      : length_(std::move(lengths)), inverse_length_(length_.cwiseInverse()), shear_rate_(shear_rate) {}
 
   [[nodiscard]] const Vec3& lengths() const { return length_; }
   [[nodiscard]] Real volume() const { return length_.prod(); }
@@ -39,9 +40,13 @@ class LeesEdwardsCell {
   // Rates of all three lengths (isotropic compression during preparation).
   void set_length_rate(const Vec3& rate) { length_rate_ = rate; }
   // New height; the caller moves the grains affinely (see dilate_y).
-  void set_height(Real ly) { length_.y() = ly; }
+  void set_height(Real ly) {
+    length_.y() = ly;
+    inverse_length_.y() = 1.0 / ly;
+  }
   void set_lengths(const Vec3& l) {
     length_ = l;
+    inverse_length_ = l.cwiseInverse();
     shear_offset_ = wrap_periodic(shear_offset_, l.x());
   }
 
@@ -55,22 +60,31 @@ class LeesEdwardsCell {
   [[nodiscard]] PairImage nearest_image(const Vec3& xi, const Vec3& xj) const {
     PairImage p;
     Vec3 d = xj - xi;
-    const Real k = -std::round(d.y() / length_.y());
+    const Real k = -nearest_integer(d.y() * inverse_length_.y());
     d.y() += k * length_.y();
     d.x() += k * shear_offset_;
-    d.x() -= length_.x() * std::round(d.x() / length_.x());
-    d.z() -= length_.z() * std::round(d.z() / length_.z());
+    d.x() -= length_.x() * nearest_integer(d.x() * inverse_length_.x());
+    d.z() -= length_.z() * nearest_integer(d.z() * inverse_length_.z());
     p.branch = d;
     p.image_y = static_cast<int>(k);
     return p;
   }
 
+  // Affine strain rate of each axis, dL/dt / L.
+  [[nodiscard]] Vec3 strain_rate() const { return length_rate_.cwiseQuotient(length_); }
+  // Velocity jump of the image one cell above: gamma_dot Ly.
+  [[nodiscard]] Real image_velocity() const { return shear_rate_ * length_.y(); }
+
   // Velocity of j's image minus v_j, plus the affine dilation of the branch
   // (diag(dL/dt / L) r_c): add to (v_j - v_i) to get the relative velocity of
   // the pair centres.
   [[nodiscard]] Vec3 relative_velocity_offset(const PairImage& p) const {
-    Vec3 dv = length_rate_.cwiseQuotient(length_).cwiseProduct(p.branch);
-    dv.x() += p.image_y * shear_rate_ * length_.y();
+    return relative_velocity_offset(p, strain_rate(), image_velocity());
+  }
+  // The same with strain_rate() and image_velocity() computed once per pass.
+  [[nodiscard]] static Vec3 relative_velocity_offset(const PairImage& p, const Vec3& strain_rate, Real image_velocity) {
+    Vec3 dv = strain_rate.cwiseProduct(p.branch);
+    dv.x() += p.image_y * image_velocity;
     return dv;
   }
 
@@ -101,6 +115,10 @@ class LeesEdwardsCell {
     x.z() = wrap_periodic(x.z(), length_.z());
   }
 
+  // round(v) for |v| < 2^62 (halves away from zero), without the libm call
+  // std::round is in a portable build: the hot pair loop calls it 3 times.
+  static Real nearest_integer(Real v) { return static_cast<Real>(static_cast<long long>(v + std::copysign(0.5, v))); }
+
   static Real wrap_periodic(Real v, Real l) {
     Real w = v - l * std::floor(v / l);
     if (w >= l) w -= l;  // v slightly negative rounds up to l
@@ -109,6 +127,7 @@ class LeesEdwardsCell {
 
  private:
   Vec3 length_ = Vec3::Ones();
+  Vec3 inverse_length_ = Vec3::Ones();  // 1 / length_, for the images
   Real shear_offset_ = 0.0;
   Real shear_rate_ = 0.0;
   Vec3 length_rate_ = Vec3::Zero();

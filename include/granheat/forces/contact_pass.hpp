@@ -46,41 +46,82 @@ struct ContactPassTotals {
   Real dissipated = 0.0;    // energy dissipated at all contacts in this step
   Real virial_trace = 0.0;  // sum_c F . r_c (3 V p of the contacts)
   Index contacts = 0;
+  ContactPassTotals& operator+=(const ContactPassTotals& o) {
+    virial_yy += o.virial_yy;
+    virial_xy += o.virial_xy;
+    dissipated += o.dissipated;
+    virial_trace += o.virial_trace;
+    contacts += o.contacts;
+    return *this;
+  }
+};
+
+// Fused conduction (PHYSICS.md 4-5): with the forces, the pass accumulates
+// every grain's conductive heat inflow for the current theta,
+//   flow[f N + i] += H_c (G_f . r_c + theta_j - theta_i), and -= for j,
+// and the conductance sum sum_c H_c of each grain (the explicit
+// integrator's Gershgorin bound), so that the thermal step needs no second
+// pass over the contacts.
+struct ConductionInPass {
+  const Real* theta = nullptr;     // field-major, fields * grains
+  const Vec3* gradient = nullptr;  // G_f
+  std::size_t fields = 0;
+  std::size_t grains = 0;
+};
+
+// Where one thread accumulates its per-grain sums: thread 0 straight into the
+// particles' arrays (and the caller's heat arrays), the others into scratch
+// that is added afterwards in thread order (deterministic for a given thread
+// count).
+struct PassSinks {
+  Vec3* force = nullptr;
+  Vec3* torque = nullptr;
+  Real* heat_flow = nullptr;        // fields * grains (fused conduction only)
+  Real* conductance_sum = nullptr;  // grains (fused conduction only)
 };
 
 namespace detail {
 
-template <bool Rolling, bool Twisting, class Observer>
-ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
-                               const ContactModel& model, Real dt, Observer& observe) {
+// Pairs [begin, end) of the table; per-grain sums go to `out` (zeroed by the
+// caller). Conduct: accumulate the fused heat flows of `heat`.
+template <bool Rolling, bool Twisting, bool Conduct, class Observer>
+ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                const PassSinks& out, const ConductionInPass& heat, Observer& observe) {
+  constexpr bool kRecord = !std::is_same_v<Observer, NoObserver>;
+  // The stored elastic energy, unless the observer says it never reads it.
+  constexpr bool kEnergy = kRecord && !requires { Observer::skips_elastic_energy; };
   ContactPassTotals totals;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.force[i].setZero();
-    p.torque[i].setZero();
-  }
-  const std::size_t m = table.size();
-  for (std::size_t c = 0; c < m; ++c) {
+  const Vec3 strain_rate = cell.strain_rate();
+  const Real image_velocity = cell.image_velocity();
+  const Vec3* x = p.position.data();
+  const Vec3* v = p.velocity.data();
+  const Vec3* w = p.angular_velocity.data();
+  const Real* diameter = p.diameter.data();
+  const Real* mass = p.mass.data();
+  const Real* ks = p.conductivity.data();
+  for (std::size_t c = begin; c < end; ++c) {
     const Index i = table.first[c], j = table.second[c];
-    const PairImage img = cell.nearest_image(p.position[i], p.position[j]);
+    const PairImage img = cell.nearest_image(x[i], x[j]);
     const Real dist2 = img.branch.squaredNorm();
-    const Real ri = 0.5 * p.diameter[i], rj = 0.5 * p.diameter[j];
+    const Real ri = 0.5 * diameter[i], rj = 0.5 * diameter[j];
     const Real reach = ri + rj;
     if (dist2 >= reach * reach) {
-      table.reset_history(c);
+      if (table.contact_radius[c] != 0.0) table.reset_history(c);  // history is zero once reset
       continue;
     }
     const Real dist = std::sqrt(dist2);
     const Real overlap = reach - dist;
-    const Vec3 n = img.branch / dist;
-    const Real dij = contact::pair_diameter(p.diameter[i], p.diameter[j]);
+    const Vec3 n = img.branch * (1.0 / dist);
+    const Real dij = contact::pair_diameter(diameter[i], diameter[j]);
     const Real a = contact::contact_radius(dij, overlap);
-    const Real mij = contact::reduced_mass(p.mass[i], p.mass[j]);
+    const Real mij = contact::reduced_mass(mass[i], mass[j]);
     const Real li = ri - 0.5 * overlap, lj = rj - 0.5 * overlap;
-    const Vec3& wi = p.angular_velocity[i];
-    const Vec3& wj = p.angular_velocity[j];
+    const Vec3& wi = w[i];
+    const Vec3& wj = w[j];
 
     const Vec3 v_rel =
-        p.velocity[j] - p.velocity[i] + cell.relative_velocity_offset(img) - (li * wi + lj * wj).cross(n);
+        v[j] - v[i] + cell.relative_velocity_offset(img, strain_rate, image_velocity) - (li * wi + lj * wj).cross(n);
     const Real vn = v_rel.dot(n);
     const Vec3 vt = v_rel - vn * n;
 
@@ -89,39 +130,40 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     Real dissipated = (fel - fn) * vn * dt;  // damping power (fn - fel = -eta vn unless clamped)
     const Real a_prev = table.contact_radius[c];
     table.contact_radius[c] = a;
-    const auto tang = model.tangential.update(table.tangential_displacement[c], n, vt, a, fn, mij, dt, a_prev);
+    Vec3& disp = table.tangential_displacement[c];
+    const auto tang = model.tangential.update(disp, n, vt, a, fn, mij, dt, a_prev);
     dissipated += tang.dissipated;
     if (model.tangential.damping_ratio > 0.0 && !tang.sliding)  // viscous part -eta_t vt of Ft
-      dissipated -= (tang.force + model.tangential.youngs_modulus * a * table.tangential_displacement[c]).dot(vt) * dt;
+      dissipated -= (tang.force + model.tangential.youngs_modulus * a * disp).dot(vt) * dt;
 
     const Vec3 fn_vec = fn * n;
     const Vec3 f = fn_vec + tang.force;
-    p.force[j] += f;
-    p.force[i] -= f;
+    out.force[j] += f;
+    out.force[i] -= f;
     // Torques of the tangential force about each centre: -l n x Ft.
     const Vec3 nxf = n.cross(tang.force);
-    p.torque[i] -= li * nxf;
-    p.torque[j] -= lj * nxf;
+    out.torque[i] -= li * nxf;
+    out.torque[j] -= lj * nxf;
 
-    Real elastic =
-        model.normal.elastic_energy(a, overlap) + model.tangential.elastic_energy(table.tangential_displacement[c], a);
+    Real elastic = 0.0;
+    if constexpr (kEnergy) elastic = model.normal.elastic_energy(a, overlap) + model.tangential.elastic_energy(disp, a);
     if constexpr (Rolling || Twisting) {
-      const Vec3 w = wj - wi;
-      const Real w_n = w.dot(n);
-      const Real kr = contact::rotational_stiffness(model.normal.youngs_modulus, a);
+      const Vec3 w_rel = wj - wi;
+      const Real w_n = w_rel.dot(n);
+      [[maybe_unused]] const Real kr = contact::rotational_stiffness(model.normal.youngs_modulus, a);
       if constexpr (Rolling) {
-        const auto roll = model.rolling.update(table.rolling_angle[c], n, w - w_n * n, a, fn, dt, a_prev);
-        p.torque[j] += roll.moment;
-        p.torque[i] -= roll.moment;
+        const auto roll = model.rolling.update(table.rolling_angle[c], n, w_rel - w_n * n, a, fn, dt, a_prev);
+        out.torque[j] += roll.moment;
+        out.torque[i] -= roll.moment;
         dissipated += roll.dissipated;
-        elastic += 0.5 * kr * table.rolling_angle[c].squaredNorm();
+        if constexpr (kEnergy) elastic += 0.5 * kr * table.rolling_angle[c].squaredNorm();
       }
       if constexpr (Twisting) {
         const auto tw = model.twist.update(table.twist_angle[c], w_n, a, fn, dt, a_prev);
-        p.torque[j] += tw.moment * n;
-        p.torque[i] -= tw.moment * n;
+        out.torque[j] += tw.moment * n;
+        out.torque[i] -= tw.moment * n;
         dissipated += tw.dissipated;
-        elastic += 0.5 * kr * table.twist_angle[c] * table.twist_angle[c];
+        if constexpr (kEnergy) elastic += 0.5 * kr * table.twist_angle[c] * table.twist_angle[c];
       }
     }
     totals.virial_yy += f.y() * img.branch.y();
@@ -129,12 +171,35 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     totals.dissipated += dissipated;
     totals.virial_trace += fn * dist;  // Ft is normal to r_c
     ++totals.contacts;
-    if constexpr (!std::is_same_v<Observer, NoObserver>) {
-      observe(ContactRecord{c, i, j, img.branch, n, overlap, a, fn_vec, tang.force,
-                            contact::conductance(a, p.conductivity[i], p.conductivity[j]), dissipated, elastic});
+    Real conductance = 0.0;
+    if constexpr (kRecord || Conduct) conductance = contact::conductance(a, ks[i], ks[j]);
+    if constexpr (Conduct) {
+      out.conductance_sum[i] += conductance;
+      out.conductance_sum[j] += conductance;
+      for (std::size_t k = 0; k < heat.fields; ++k) {
+        const Real* th = heat.theta + k * heat.grains;
+        const Real inflow_i = conductance * (heat.gradient[k].dot(img.branch) + th[j] - th[i]);  // heat into i
+        out.heat_flow[k * heat.grains + i] += inflow_i;
+        out.heat_flow[k * heat.grains + j] -= inflow_i;
+      }
+    }
+    if constexpr (kRecord) {
+      observe(ContactRecord{c, i, j, img.branch, n, overlap, a, fn_vec, tang.force, conductance, dissipated, elastic});
     }
   }
   return totals;
+}
+
+template <bool Rolling, bool Twisting, class Observer>
+ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                               const ContactModel& model, Real dt, Observer& observe) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.force[i].setZero();
+    p.torque[i].setZero();
+  }
+  const PassSinks out{p.force.data(), p.torque.data(), nullptr, nullptr};
+  return contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{},
+                                                 observe);
 }
 
 }  // namespace detail

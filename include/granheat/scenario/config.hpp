@@ -62,7 +62,7 @@ struct PreparationConfig {
 struct NumericsConfig {
   double time_step_fraction = 0.05;  // dt = fraction * Hertz contact time at sigma_yy
   double skin = 0.3;                 // Verlet skin, in mean diameters
-  int threads = 0;                   // 0: OpenMP default
+  int threads = 1;                   // contact-pass threads; 0: OpenMP default (OMP_NUM_THREADS or all cores)
 };
 
 struct ThermalConfig {

@@ -58,8 +58,19 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   void advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "explicit"; }
+  // One forward-Euler step with the conductive inflows and conductance sums
+  // the contact pass accumulated for the current theta (ConductionInPass):
+  // no pass over the network. Returns false, and changes nothing, when the
+  // step needs sub-cycling (dt above the Gershgorin bound); then call
+  // advance() with the network.
+  bool advance_with_flows(ThermalState& s, const std::vector<Real>& inflow, const std::vector<Real>& conductance_sum,
+                          const std::vector<Vec3>& x, const std::vector<Vec3>& advection, Real dt);
 
  private:
+  // Sub-steps for dt at the stability bound `stable` (throws for a fixed
+  // count that is unstable).
+  [[nodiscard]] long substeps(Real stable, Real dt) const;
+  void record(long substeps, Real stable);
   long fixed_substeps_;
   std::vector<Real> rate_;
 };

@@ -19,22 +19,9 @@
 
 #include "granheat/core/types.hpp"
 #include "granheat/forces/contact_pass.hpp"
+#include "granheat/thermal/thermal_network.hpp"
 
 namespace granheat {
-
-// The conducting contacts of one contact pass, as flat arrays.
-struct ThermalNetwork {
-  std::vector<Index> first, second;
-  std::vector<Real> conductance;
-  std::vector<Vec3> branch;
-  void clear() {
-    first.clear();
-    second.clear();
-    conductance.clear();
-    branch.clear();
-  }
-  [[nodiscard]] std::size_t size() const { return first.size(); }
-};
 
 struct ThermalState {
   std::size_t grains = 0;
@@ -82,12 +69,13 @@ Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net);
 // forces, no second pass over the neighbour list).
 struct NetworkRecorder {
   ThermalNetwork* network;
-  void operator()(const ContactRecord& c) const {
-    network->first.push_back(c.i);
-    network->second.push_back(c.j);
-    network->conductance.push_back(c.conductance);
-    network->branch.push_back(c.branch);
-  }
+  void operator()(const ContactRecord& c) const { network->push_back(c.i, c.j, c.conductance, c.branch); }
 };
+
+// The network of the current positions without a force pass (geometry and
+// eq. 4 only, the same values a contact pass records): for a thermal step
+// or a measurement when the last pass did not record it.
+void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, const ContactTable& table,
+                               ThermalNetwork& network);
 
 }  // namespace granheat

@@ -1,0 +1,49 @@
+#pragma once
+// The contact pass of a time step on OpenMP threads (forces/contact_pass.hpp
+// is the kernel): the pair list is cut into one contiguous chunk per thread;
+// thread 0 accumulates into the particles' arrays, thread t > 0 into its own
+// scratch, added afterwards in thread order. The result is deterministic for
+// a given thread count and equals the one-thread result up to the order of
+// floating-point sums. Besides forces and torques, the same pass optionally
+//   - accumulates the fused conduction inflows and conductance sums
+//     (ConductionInPass) for the explicit thermal integrator,
+//   - records the conducting network (chunks concatenated in thread order,
+//     so the network is the one a serial pass records),
+//   - deposits half of each contact's dissipated energy on each grain
+//     (shear heating).
+// Measurements (ContactSums, ContactRecorder) use the serial
+// compute_contact_forces with observers instead.
+#include <vector>
+
+#include "granheat/forces/contact_pass.hpp"
+#include "granheat/thermal/thermal_network.hpp"
+
+namespace granheat {
+
+struct ThreadedPassRequest {
+  int threads = 1;
+  ConductionInPass conduction;                   // conduction.fields == 0: no fused conduction
+  std::vector<Real>* inflow = nullptr;           // fields * grains, filled when conduction is on
+  std::vector<Real>* conductance_sum = nullptr;  // grains, filled when conduction is on
+  ThermalNetwork* network = nullptr;             // recorded (cleared first) when set
+  std::vector<Real>* heat_deposit = nullptr;     // += dissipated / 2 per grain of each contact, when set
+};
+
+class ThreadedContactPass {
+ public:
+  // Zeroes and accumulates p.force and p.torque; advances the contact
+  // history by one step of length dt.
+  ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
+                        Real dt, const ThreadedPassRequest& request);
+
+ private:
+  struct Scratch {
+    std::vector<Vec3> force, torque;
+    std::vector<Real> inflow, conductance_sum, deposit;
+    ThermalNetwork network;
+    ContactPassTotals totals;
+  };
+  std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
+};
+
+}  // namespace granheat

@@ -1,0 +1,35 @@
+#pragma once
+// ThermalNetwork: the conducting contacts of one contact pass as flat arrays
+// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image).
+#include <vector>
+
+#include "granheat/core/types.hpp"
+
+namespace granheat {
+
+struct ThermalNetwork {
+  std::vector<Index> first, second;
+  std::vector<Real> conductance;
+  std::vector<Vec3> branch;
+  void clear() {
+    first.clear();
+    second.clear();
+    conductance.clear();
+    branch.clear();
+  }
+  void push_back(Index i, Index j, Real h, const Vec3& r) {
+    first.push_back(i);
+    second.push_back(j);
+    conductance.push_back(h);
+    branch.push_back(r);
+  }
+  void append(const ThermalNetwork& o) {
+    first.insert(first.end(), o.first.begin(), o.first.end());
+    second.insert(second.end(), o.second.begin(), o.second.end());
+    conductance.insert(conductance.end(), o.conductance.begin(), o.conductance.end());
+    branch.insert(branch.end(), o.branch.begin(), o.branch.end());
+  }
+  [[nodiscard]] std::size_t size() const { return first.size(); }
+};
+
+}  // namespace granheat

@@ -1,0 +1,136 @@
+#include "granheat/forces/threaded_contact_pass.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+
+namespace granheat {
+
+namespace {
+
+// Observer of the threaded pass: the network and the heat deposit. It never
+// needs the stored elastic energy (ContactRecord::elastic_energy stays 0).
+struct SinkObserver {
+  static constexpr bool skips_elastic_energy = true;
+  ThermalNetwork* network;
+  Real* deposit;
+  void operator()(const ContactRecord& c) const {
+    if (network) network->push_back(c.i, c.j, c.conductance, c.branch);
+    if (deposit) {
+      deposit[c.i] += 0.5 * c.dissipated;
+      deposit[c.j] += 0.5 * c.dissipated;
+    }
+  }
+};
+
+template <bool Rolling, bool Twisting>
+ContactPassTotals range_dispatch(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                 const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                 const PassSinks& out, const ConductionInPass& heat, SinkObserver& observe) {
+  const bool conduct = heat.fields > 0;
+  const bool observed = observe.network != nullptr || observe.deposit != nullptr;
+  NoObserver none;
+  if (conduct && observed)
+    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, observe);
+  if (conduct)
+    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, none);
+  if (observed)
+    return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
+  return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, none);
+}
+
+ContactPassTotals run_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                            const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                            const PassSinks& out, const ConductionInPass& heat, SinkObserver& observe) {
+  if (model.use_rolling && model.use_twisting)
+    return range_dispatch<true, true>(p, cell, table, model, dt, begin, end, out, heat, observe);
+  if (model.use_rolling) return range_dispatch<true, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
+  if (model.use_twisting) return range_dispatch<false, true>(p, cell, table, model, dt, begin, end, out, heat, observe);
+  return range_dispatch<false, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
+}
+
+template <class T>
+void zero(std::vector<T>& v, std::size_t n, const T& zero_value) {
+  v.assign(n, zero_value);
+}
+
+}  // namespace
+
+ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                           const ContactModel& model, Real dt, const ThreadedPassRequest& request) {
+  const std::size_t n = p.size(), pairs = table.size();
+  const int threads = std::max(1, request.threads);
+  const ConductionInPass& heat = request.conduction;
+  const bool conduct = heat.fields > 0;
+  if (conduct) {
+    request.inflow->assign(heat.fields * n, 0.0);
+    request.conductance_sum->assign(n, 0.0);
+  }
+  if (request.network) request.network->clear();
+  if (scratch_.size() != static_cast<std::size_t>(threads)) scratch_.resize(static_cast<std::size_t>(threads));
+
+  auto chunk = [&](int t) -> std::pair<std::size_t, std::size_t> {
+    const auto T = static_cast<std::size_t>(threads), k = static_cast<std::size_t>(t);
+    return {pairs * k / T, pairs * (k + 1) / T};
+  };
+  auto run_thread = [&](int t) {
+    Scratch& s = scratch_[static_cast<std::size_t>(t)];
+    PassSinks out;
+    SinkObserver observe{nullptr, nullptr};
+    if (t == 0) {
+      std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
+      std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+      out = {p.force.data(), p.torque.data(), conduct ? request.inflow->data() : nullptr,
+             conduct ? request.conductance_sum->data() : nullptr};
+      observe = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};
+    } else {
+      zero(s.force, n, Vec3(Vec3::Zero()));
+      zero(s.torque, n, Vec3(Vec3::Zero()));
+      if (conduct) {
+        zero(s.inflow, heat.fields * n, 0.0);
+        zero(s.conductance_sum, n, 0.0);
+      }
+      if (request.heat_deposit) zero(s.deposit, n, 0.0);
+      s.network.clear();
+      out = {s.force.data(), s.torque.data(), conduct ? s.inflow.data() : nullptr,
+             conduct ? s.conductance_sum.data() : nullptr};
+      observe = {request.network ? &s.network : nullptr, request.heat_deposit ? s.deposit.data() : nullptr};
+    }
+    const auto [begin, end] = chunk(t);
+    s.totals = run_range(p, cell, table, model, dt, begin, end, out, heat, observe);
+  };
+
+  if (threads == 1) {
+    run_thread(0);
+    return scratch_[0].totals;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    // Every chunk runs even if OpenMP gave fewer threads than asked for.
+    const int team = omp_get_num_threads();
+    for (int t = omp_get_thread_num(); t < threads; t += team) run_thread(t);
+#pragma omp barrier
+      // Add the other threads' sums in thread order, grain by grain.
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
+        const Scratch& s = scratch_[k];
+        p.force[i] += s.force[i];
+        p.torque[i] += s.torque[i];
+        if (conduct) {
+          (*request.conductance_sum)[i] += s.conductance_sum[i];
+          for (std::size_t f = 0; f < heat.fields; ++f) (*request.inflow)[f * n + i] += s.inflow[f * n + i];
+        }
+        if (request.heat_deposit) (*request.heat_deposit)[i] += s.deposit[i];
+      }
+    }
+  }
+  ContactPassTotals totals = scratch_[0].totals;
+  for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
+    totals += scratch_[k].totals;
+    if (request.network) request.network->append(scratch_[k].network);
+  }
+  return totals;
+}
+
+}  // namespace granheat

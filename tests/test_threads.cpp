@@ -1,0 +1,225 @@
+// The threaded contact pass (forces/threaded_contact_pass.hpp) and the fused
+// conduction of the explicit integrator against the serial pass and the
+// network path: same forces, history, network and heat flows up to the
+// order of floating-point sums; trajectories on 1 and 2 threads agree to
+// round-off and repeat bitwise for a given thread count.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "thermal_support.hpp"
+
+namespace granheat {
+namespace {
+
+using thermal_test::no_advection;
+using thermal_test::Packing;
+using thermal_test::sheared_packing;
+
+Real max_abs(const std::vector<Vec3>& v) {
+  Real m = 0;
+  for (const Vec3& x : v) m = std::max(m, x.cwiseAbs().maxCoeff());
+  return m;
+}
+Real max_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  Real m = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, (a[i] - b[i]).cwiseAbs().maxCoeff());
+  return m;
+}
+
+// A sheared packing in motion (velocities kept) with rolling and twist on,
+// heat and the three gradients, at a generic Lees-Edwards offset.
+Config moving_config(int threads, std::vector<std::string> extra = {}) {
+  std::vector<std::string> o = {"grains.count=300",
+                                "grains.seed=7",
+                                "thermal.enabled=true",
+                                "thermal.measure_tensor=true",
+                                "thermal.integrator=\"explicit\"",
+                                "numerics.threads=" + std::to_string(threads)};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return parse_config("", o, "<threads test>");
+}
+
+Simulation moving(const Packing& p, const Config& c) {
+  Simulation sim(c, p.particles, p.cell);
+  sim.start_shear();
+  for (int s = 0; s < 20; ++s) sim.step();  // contacts with history and a non-trivial theta
+  return sim;
+}
+
+TEST(ThreadedContactPass, EqualsTheSerialPassOnEveryThreadCount) {
+  const Packing& pk = sheared_packing();
+  Simulation sim = moving(pk, moving_config(1));
+  const Real dt = sim.time_step();
+  const ThermalState& th = sim.thermal();
+  const std::size_t n = sim.particles().size();
+
+  // Serial reference: forces, history, network, heat deposit, and the inflows
+  // of conduction_rates (times C: the pass accumulates heat, not rates).
+  Particles ref = sim.particles();
+  ContactTable ref_table = sim.contacts();
+  ThermalNetwork ref_net;
+  NetworkRecorder record{&ref_net};
+  const ContactPassTotals ref_totals = compute_contact_forces(ref, sim.cell(), ref_table, sim.model(), dt, record);
+  ASSERT_GT(ref_totals.contacts, 300);
+  ThermalState no_sources = th;
+  std::fill(no_sources.source.begin(), no_sources.source.end(), 0.0);
+  std::fill(no_sources.ambient_conductance.begin(), no_sources.ambient_conductance.end(), 0.0);
+  std::vector<Real> rates;
+  conduction_rates(no_sources, ref_net, ref.position, rates);
+  std::vector<Real> ref_sum_h(n, 0.0), ref_deposit(n, 0.0);
+  for (std::size_t c = 0; c < ref_net.size(); ++c) {
+    ref_sum_h[ref_net.first[c]] += ref_net.conductance[c];
+    ref_sum_h[ref_net.second[c]] += ref_net.conductance[c];
+  }
+  {
+    Particles p = sim.particles();
+    ContactTable t = sim.contacts();
+    struct Deposit {
+      std::vector<Real>* d;
+      void operator()(const ContactRecord& c) const {
+        (*d)[c.i] += 0.5 * c.dissipated;
+        (*d)[c.j] += 0.5 * c.dissipated;
+      }
+    } deposit{&ref_deposit};
+    compute_contact_forces(p, sim.cell(), t, sim.model(), dt, deposit);
+  }
+  const Real f_scale = max_abs(ref.force), t_scale = max_abs(ref.torque);
+
+  for (int threads : {1, 2, 3, 7}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    Particles p = sim.particles();
+    ContactTable table = sim.contacts();
+    ThreadedContactPass pass;
+    ThreadedPassRequest request;
+    request.threads = threads;
+    request.conduction = {th.theta.data(), th.gradient.data(), th.fields(), th.grains};
+    std::vector<Real> inflow, sum_h, deposit(n, 0.0);
+    ThermalNetwork net;
+    request.inflow = &inflow;
+    request.conductance_sum = &sum_h;
+    request.network = &net;
+    request.heat_deposit = &deposit;
+    const ContactPassTotals totals = pass.run(p, sim.cell(), table, sim.model(), dt, request);
+
+    EXPECT_EQ(totals.contacts, ref_totals.contacts);
+    EXPECT_NEAR(totals.virial_yy, ref_totals.virial_yy, 1e-12 * std::abs(ref_totals.virial_yy));
+    EXPECT_NEAR(totals.virial_xy, ref_totals.virial_xy, 1e-12 * std::abs(ref_totals.virial_yy));
+    EXPECT_NEAR(totals.dissipated, ref_totals.dissipated, 1e-12 * std::abs(ref_totals.dissipated) + 1e-300);
+    EXPECT_LE(max_diff(p.force, ref.force), 1e-12 * f_scale);
+    EXPECT_LE(max_diff(p.torque, ref.torque), 1e-12 * t_scale);
+    // Per-contact values are computed identically: history and network bitwise.
+    EXPECT_EQ(table.tangential_displacement, ref_table.tangential_displacement);
+    EXPECT_EQ(table.rolling_angle, ref_table.rolling_angle);
+    EXPECT_EQ(table.twist_angle, ref_table.twist_angle);
+    EXPECT_EQ(table.contact_radius, ref_table.contact_radius);
+    EXPECT_EQ(net.first, ref_net.first);
+    EXPECT_EQ(net.second, ref_net.second);
+    EXPECT_EQ(net.conductance, ref_net.conductance);
+    EXPECT_EQ(net.branch, ref_net.branch);
+    Real q_scale = 0, h_scale = 0;
+    for (std::size_t i = 0; i < n; ++i) h_scale = std::max(h_scale, ref_sum_h[i]);
+    for (std::size_t k = 0; k < rates.size(); ++k) q_scale = std::max(q_scale, std::abs(rates[k] * th.capacity[k % n]));
+    ASSERT_GT(q_scale, 0.0);
+    for (std::size_t k = 0; k < rates.size(); ++k)
+      ASSERT_NEAR(inflow[k], rates[k] * th.capacity[k % n], 1e-12 * q_scale) << "entry " << k;
+    for (std::size_t i = 0; i < n; ++i) {
+      ASSERT_NEAR(sum_h[i], ref_sum_h[i], 1e-12 * h_scale) << "grain " << i;
+      ASSERT_NEAR(deposit[i], ref_deposit[i], 1e-12 * std::abs(ref_totals.dissipated) + 1e-300) << "grain " << i;
+    }
+  }
+}
+
+// Forwards to an explicit integrator, but is not one: the simulation then
+// records the network and integrates over it instead of the fused inflows.
+class NetworkPathExplicit final : public ThermalIntegrator {
+ public:
+  explicit NetworkPathExplicit(long substeps) : inner_(substeps) {}
+  void advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
+               const std::vector<Vec3>& advection, Real dt) override {
+    inner_.advance(s, net, x, advection, dt);
+    stats_ = inner_.stats();
+  }
+  [[nodiscard]] std::string name() const override { return "explicit (network path)"; }
+
+ private:
+  ExplicitThermalIntegrator inner_;
+};
+
+void expect_same_temperatures(const ThermalState& a, const ThermalState& b, Real tolerance) {
+  Real scale = 0, diff = 0;
+  for (std::size_t k = 0; k < a.theta.size(); ++k) {
+    scale = std::max(scale, std::abs(a.theta[k]));
+    diff = std::max(diff, std::abs(a.theta[k] - b.theta[k]));
+  }
+  ASSERT_GT(scale, 0.0);
+  EXPECT_LE(diff, tolerance * scale);
+}
+
+TEST(FusedConduction, EqualsTheNetworkPathOfTheExplicitIntegrator) {
+  const Packing& pk = sheared_packing();
+  // Ambient exchange and a thermostatted grain exercise every term of the rate.
+  const Config c = moving_config(1, {"thermal.ambient_coefficient=0.01", "thermal.ambient_temperature=2.0"});
+  Simulation fused(c, pk.particles, pk.cell), network(c, pk.particles, pk.cell);
+  network.set_thermal_integrator(std::make_unique<NetworkPathExplicit>(0));
+  for (Simulation* s : {&fused, &network}) {
+    s->thermal().fixed[5] = 1;
+    s->start_shear();
+  }
+  for (int k = 0; k < 200; ++k) {
+    fused.step();
+    network.step();
+  }
+  EXPECT_EQ(fused.particles().position, network.particles().position);  // the mechanics do not see the heat
+  expect_same_temperatures(fused.thermal(), network.thermal(), 1e-13);
+  EXPECT_EQ(fused.thermal_integrator()->stats().calls, 200);
+  EXPECT_EQ(fused.thermal_integrator()->stats().max_substeps, 1);
+}
+
+TEST(FusedConduction, FallsBackToTheNetworkWhenTheStepNeedsSubcycling) {
+  const Packing& pk = sheared_packing();
+  const Config c = moving_config(1);
+  Simulation fused(c, pk.particles, pk.cell), network(c, pk.particles, pk.cell);
+  network.set_thermal_integrator(std::make_unique<NetworkPathExplicit>(0));
+  for (Simulation* s : {&fused, &network}) {
+    // Grains with a capacity far below H dt make the step stiff.
+    for (std::size_t i = 0; i < 20; ++i) s->thermal().capacity[i] *= 1e-4;
+    s->start_shear();
+  }
+  for (int k = 0; k < 50; ++k) {
+    fused.step();
+    network.step();
+  }
+  EXPECT_GT(fused.thermal_integrator()->stats().max_substeps, 1);
+  EXPECT_EQ(fused.thermal_integrator()->stats().steps, network.thermal_integrator()->stats().steps);
+  expect_same_temperatures(fused.thermal(), network.thermal(), 1e-13);
+}
+
+TEST(Threads, TrajectoriesAgreeToRoundOffAndRepeatBitwise) {
+  const Packing& pk = sheared_packing();
+  auto run = [&](int threads) {
+    Simulation sim(moving_config(threads, {"heating.shear_heating=true"}), pk.particles, pk.cell);
+    sim.start_shear();
+    for (int k = 0; k < 100; ++k) sim.step();
+    EXPECT_EQ(sim.threads(), threads);
+    return sim;
+  };
+  const Simulation one = run(1), two = run(2), two_again = run(2);
+  EXPECT_EQ(two.particles().position, two_again.particles().position);
+  EXPECT_EQ(two.particles().velocity, two_again.particles().velocity);
+  EXPECT_EQ(two.thermal().theta, two_again.thermal().theta);
+  EXPECT_EQ(two.heat_generated(), two_again.heat_generated());
+  // 100 steps of a chaotic flow: round-off grows, but stays far below any
+  // physical scale (d = 1).
+  EXPECT_LE(max_diff(one.particles().position, two.particles().position), 1e-9);
+  EXPECT_LE(max_diff(one.particles().velocity, two.particles().velocity), 1e-9 * max_abs(one.particles().velocity));
+  expect_same_temperatures(one.thermal(), two.thermal(), 1e-9);
+  EXPECT_NEAR(one.heat_generated(), two.heat_generated(), 1e-9 * std::abs(one.heat_generated()));
+}
+
+}  // namespace
+}  // namespace granheat
