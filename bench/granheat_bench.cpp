@@ -237,6 +237,9 @@ int main(int argc, char** argv) {
   app.add_option("-n,--steps", steps, "timed steps (0: set up only)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  bool sort_grains = true;
+  app.add_flag("--sort,!--no-sort", sort_grains,
+               "sort the grains spatially before the run (default), or keep the file's order");
   app.add_option("-w,--warmup", warmup, "untimed warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("-t,--threads", threads, "numerics.threads (OpenMP; granheat is not threaded yet)")
       ->capture_default_str()
@@ -289,6 +292,8 @@ int main(int argc, char** argv) {
         }
       }
     }
+    // Spatial order in memory (LAMMPS sorts its atoms every 1000 steps by default).
+    if (sort_grains) particles.sort_spatially(cell.lengths(), particles.max_diameter());
     const long n = static_cast<long>(particles.size());
     if (!save_packing.empty()) {
       granheat::write_lammps_data(save_packing, particles, cell, "granheat_bench packing: " + source);

@@ -14,7 +14,9 @@
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/config.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int granheat_main(int argc, char** argv) {
   CLI::App app{"granheat: thermal DEM of sheared granular materials"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(GRANHEAT_VERSION));
@@ -88,6 +90,17 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "granheat: unexpected error: " << e.what() << "\n";
+    return 3;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return granheat_main(argc, argv);
+  } catch (...) {  // e.g. std::bad_alloc while setting up the command line
+    std::cerr << "granheat: unexpected error\n";
     return 3;
   }
 }

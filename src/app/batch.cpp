@@ -26,8 +26,6 @@
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/measure/steady_state.hpp"
 
-extern char** environ;
-
 namespace granheat {
 
 namespace {
@@ -56,6 +54,7 @@ std::string error_from_log(const std::string& path) {
 
 pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log) {
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
@@ -101,7 +100,8 @@ std::vector<Series> split_components(const std::string& name, const std::vector<
   } else if (shape.size() == 3 && shape[1] == 3 && shape[2] == 3 && name.rfind("q_", 0) != 0) {
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b)
-        out.push_back({name + "_" + axes[a] + axes[b], column(static_cast<std::size_t>(3 * a + b))});
+        out.push_back(
+            {name + "_" + axes[a] + axes[b], column(3 * static_cast<std::size_t>(a) + static_cast<std::size_t>(b))});
   } else if (shape.size() == 3 && shape[2] == 3) {  // fields x components
     for (std::size_t f = 0; f < shape[1]; ++f)
       for (int c = 0; c < 3; ++c)
@@ -273,7 +273,7 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
       log << "  start " << sweep.runs[t->index].name << (t->from_checkpoint ? " (from its checkpoint)" : "") << "\n"
           << std::flush;
     }
-    if (stopping && queue.size() > 0) queue.clear();
+    if (stopping && !queue.empty()) queue.clear();
     bool ended = false;
     for (auto it = running.begin(); it != running.end();) {
       const std::optional<BatchOutcome> outcome = it->first.poll();

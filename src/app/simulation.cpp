@@ -118,13 +118,13 @@ void Simulation::account_energy(const ContactPassTotals& totals) {
   const Vec3 L = cell_.lengths();
   const Real gamma_dot = phase_ == SimulationPhase::Shear ? cell_.shear_rate() : 0.0;
   const Real strain_rate_y = cell_.height_rate() / L.y();
-  Real kinetic_xy = 0.0, moment = 0.0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
+  // (sum_i m_i v'_x v_y, sum_i m_i v'_x (y - Ly/2))
+  const Eigen::Vector2d sums = parallel_sum(particles_.size(), threads_, Eigen::Vector2d(0.0, 0.0), [&](std::size_t i) {
     const Real y = particles_.position[i].y() - 0.5 * L.y();
     const Real vx = particles_.velocity[i].x() - gamma_dot * y;
-    kinetic_xy += particles_.mass[i] * vx * particles_.velocity[i].y();
-    moment += particles_.mass[i] * vx * y;
-  }
+    return Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
+  });
+  const Real kinetic_xy = sums[0], moment = sums[1];
   const Real power = -gamma_dot * (totals.virial_xy + kinetic_xy) - strain_rate_y * totals.virial_yy -
                      gamma_dot * strain_rate_y * moment;
   if (has_last_power_) external_work_ += 0.5 * dt_ * (power + last_power_);
@@ -181,10 +181,10 @@ void Simulation::advance_thermal(Real dt) {
     thermal_.ambient_temperature =
         config_.thermal.ambient_temperature +
         h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ / h.ambient_cycle_period);
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
+  parallel_for(particles_.size(), threads_, [&](std::size_t i) {
     peculiar_velocity_[i] = particles_.velocity[i];
     peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
-  }
+  });
   // Fused: one Euler step with the inflows of the last pass, unless the step
   // needs sub-cycling; otherwise the integrator over the network.
   if (!(fused_flows_ && explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_,
@@ -247,7 +247,7 @@ void Simulation::move_cell(Real dt) {
       const Real miss = std::clamp(1.0 - last_pressure_ / control_.target, -1.0, 1.0);
       const Real rate = -compression_rate_ * miss;
       cell_.set_length_rate(rate * L);
-      dilate(particles_, cell_, L * (1.0 + rate * dt));
+      dilate(particles_, cell_, L * (1.0 + rate * dt), threads_);
       return;
     }
     case SimulationPhase::Relaxation:
@@ -256,7 +256,7 @@ void Simulation::move_cell(Real dt) {
       cell_.set_height_rate(rate);
       Vec3 next = L;
       next.y() += rate * dt;
-      dilate(particles_, cell_, next);
+      dilate(particles_, cell_, next, threads_);
       if (phase_ == SimulationPhase::Shear) {
         total_shear_displacement_ += cell_.shear_rate() * cell_.lengths().y() * dt;
         cell_.advance_shear(dt);

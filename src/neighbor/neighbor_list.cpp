@@ -117,13 +117,15 @@ Real NeighborList::max_growth(const Particles& p) const {
   return g;
 }
 
-bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear, Real growth) const {
+bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear, Real growth,
+                                 int threads) const {
   if (position_at_build_.size() != p.size()) return true;
   const Vec3& L = cell.lengths();
   const Real d_gamma = (total_shear - shear_at_build_) / L.y();
   const Vec3 d_eps = L.cwiseQuotient(length_at_build_) - Vec3::Ones();
   const Real shear = total_shear - shear_at_build_;
   Real max2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max2) num_threads(threads) if (threads > 1)
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& x0 = position_at_build_[i];
     // Displacement since the build (nearest image handles wrapping), minus

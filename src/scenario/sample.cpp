@@ -92,6 +92,8 @@ Particles make_loose_packing(const Config& config, LeesEdwardsCell& cell) {
                         "random placement failed at grain " + std::to_string(g) + ": the loose solid fraction " +
                             std::to_string(config.cell.initial_solid_fraction) + " is too dense, use 0.3 or less");
   }
+  // Placed largest first, i.e. in random spatial order: sort for cache locality.
+  grains.sort_spatially(L, dmax);
   return grains;
 }
 

@@ -1,6 +1,7 @@
 #include "granheat/state/particles.hpp"
 
 #include <algorithm>
+#include <array>
 #include <numbers>
 #include <numeric>
 
@@ -37,5 +38,44 @@ Real Particles::mean_diameter() const {
 }
 
 Real Particles::total_mass() const { return std::accumulate(mass.begin(), mass.end(), 0.0); }
+
+namespace {
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::size_t>& order) {
+  if (v.empty()) return;
+  std::vector<T> out;
+  out.reserve(v.size());
+  for (std::size_t k : order) out.push_back(v[k]);
+  v = std::move(out);
+}
+
+}  // namespace
+
+void Particles::sort_spatially(const Vec3& lengths, Real bin) {
+  std::array<long, 3> nb{};
+  for (int a = 0; a < 3; ++a) nb[a] = std::max(1L, static_cast<long>(lengths[a] / bin));
+  auto cell_of = [&](const Vec3& x) {
+    std::array<long, 3> c{};
+    for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<long>(x[a] / lengths[a] * nb[a]), 0L, nb[a] - 1);
+    return (c[2] * nb[1] + c[1]) * nb[0] + c[0];
+  };
+  std::vector<long> key(size());
+  for (std::size_t i = 0; i < size(); ++i) key[i] = cell_of(position[i]);
+  std::vector<std::size_t> order(size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+  permute(position, order);
+  permute(velocity, order);
+  permute(angular_velocity, order);
+  permute(force, order);
+  permute(torque, order);
+  permute(diameter, order);
+  permute(mass, order);
+  permute(inertia, order);
+  permute(conductivity, order);
+  permute(heat_capacity, order);
+  for (std::size_t i = 0; i < id.size(); ++i) id[i] = static_cast<Index>(i);
+}
 
 }  // namespace granheat

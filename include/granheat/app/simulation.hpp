@@ -171,14 +171,14 @@ template <class Observer>
 ContactPassTotals Simulation::step(Observer&& observe) {
   {
     auto t = timers_.time(Phase::Integrate);
-    half_kick(particles_, dt_);
+    half_kick(particles_, dt_, threads_);
     move_cell(dt_);
-    drift(particles_, cell_, dt_);
+    drift(particles_, cell_, dt_, threads_);
   }
   {
     auto t = timers_.time(Phase::Neighbor);
     const Real growth = diameters_changed_ ? std::max<Real>(0.0, neighbors_.max_growth(particles_)) : 0.0;
-    if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth)) rebuild_neighbors();
+    if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth, threads_)) rebuild_neighbors();
   }
   ContactPassTotals totals;
   const bool thermal_step = thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0;
@@ -222,7 +222,7 @@ ContactPassTotals Simulation::step(Observer&& observe) {
   }
   {
     auto t = timers_.time(Phase::Integrate);
-    half_kick(particles_, dt_);
+    half_kick(particles_, dt_, threads_);
     account_energy(totals);
   }
   if (thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0) {

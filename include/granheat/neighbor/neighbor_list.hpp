@@ -33,7 +33,7 @@ class NeighborList {
   // growth: the largest increase of a diameter since the build (thermal
   // expansion; max_growth() measures it).
   [[nodiscard]] bool needs_rebuild(const Particles& particles, const LeesEdwardsCell& cell,
-                                   Real total_shear_displacement, Real growth = 0.0) const;
+                                   Real total_shear_displacement, Real growth = 0.0, int threads = 1) const;
   [[nodiscard]] Real max_growth(const Particles& particles) const;
   // Records the shear displacement at build time (call right after build).
   void set_reference_shear(Real total_shear_displacement) { shear_at_build_ = total_shear_displacement; }

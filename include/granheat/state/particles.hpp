@@ -3,8 +3,8 @@
 //
 // Velocities are lab-frame velocities (they include the mean shear flow
 // gamma_dot (y - Ly/2) e_x). Positions are kept wrapped into the cell by
-// LeesEdwardsCell::wrap. Grain index == grain id until spatial reordering is
-// introduced; `id` is kept so that history and output follow ids, not slots.
+// LeesEdwardsCell::wrap. Grain index == grain id: grains are sorted in space
+// once, when a sample is made (sort_spatially), not during a run.
 #include <vector>
 
 #include "granheat/core/types.hpp"
@@ -34,6 +34,13 @@ struct Particles {
   [[nodiscard]] Real max_diameter() const;
   [[nodiscard]] Real mean_diameter() const;
   [[nodiscard]] Real total_mass() const;
+
+  // Reorders the grains along cells of width ~bin in the box [0, lengths)
+  // (x fastest, then y, then z), so that grains close in space are close in
+  // memory: the contact pass then reads neighbours from cache. Call before
+  // anything indexes the grains (contacts, thermal state); ids follow the
+  // new order.
+  void sort_spatially(const Vec3& lengths, Real bin);
 };
 
 }  // namespace granheat
