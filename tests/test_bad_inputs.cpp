@@ -204,6 +204,19 @@ TEST(BadInputs, ContradictoryKeys) {
        "contradicts loading.normal_stress"},
       {"zero shear rate with a strain to reach", "loading.shear_rate = 0\nloading.strain = 1\n", "loading.strain",
        "zero loading.shear_rate"},
+      {"tensor mode with shear heating",
+       "thermal.enabled = true\nthermal.measure_tensor = true\nheating.shear_heating = true\n",
+       "thermal.measure_tensor", "cannot be combined with the [heating] scenarios"},
+      {"tensor mode with a hot slab",
+       "thermal.enabled = true\nthermal.measure_tensor = true\nheating.hot_slab_from = 0.4\nheating.hot_slab_to = "
+       "0.6\n",
+       "thermal.measure_tensor", "cannot be combined with the [heating] scenarios"},
+      {"tensor mode with thermal expansion",
+       "thermal.enabled = true\nthermal.measure_tensor = true\nmaterial.thermal_expansion = 1e-3\n",
+       "material.thermal_expansion", "thermal.measure_tensor integrates three"},
+      {"thermal expansion in an imposed gradient",
+       "thermal.enabled = true\nthermal.gradient = [0, 1, 0]\nmaterial.thermal_expansion = 1e-3\n",
+       "material.thermal_expansion", "jumps across the periodic boundary"},
   });
 }
 

@@ -33,11 +33,11 @@ Real max_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 
 // A sheared packing in motion (velocities kept) with rolling and twist on,
 // heat and the three gradients, at a generic Lees-Edwards offset.
-Config moving_config(int threads, std::vector<std::string> extra = {}) {
+Config moving_config(int threads, std::vector<std::string> extra = {}, bool tensor = true) {
   std::vector<std::string> o = {"grains.count=300",
                                 "grains.seed=7",
                                 "thermal.enabled=true",
-                                "thermal.measure_tensor=true",
+                                tensor ? "thermal.measure_tensor=true" : "thermal.gradient=[0.3, 1.0, -0.2]",
                                 "thermal.integrator=\"explicit\"",
                                 "numerics.threads=" + std::to_string(threads)};
   o.insert(o.end(), extra.begin(), extra.end());
@@ -202,7 +202,7 @@ TEST(FusedConduction, FallsBackToTheNetworkWhenTheStepNeedsSubcycling) {
 TEST(Threads, TrajectoriesAgreeToRoundOffAndRepeatBitwise) {
   const Packing& pk = sheared_packing();
   auto run = [&](int threads) {
-    Simulation sim(moving_config(threads, {"heating.shear_heating=true"}), pk.particles, pk.cell);
+    Simulation sim(moving_config(threads, {"heating.shear_heating=true"}, false), pk.particles, pk.cell);
     sim.start_shear();
     for (int k = 0; k < 100; ++k) sim.step();
     EXPECT_EQ(sim.threads(), threads);

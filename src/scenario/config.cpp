@@ -618,6 +618,24 @@ void check_and_complete(Config& c) {
                       "contradicts a non-zero thermal.gradient: the tensor mode imposes its own "
                       "three gradients (set thermal.gradient = [0, 0, 0])");
   }
+  // The tensor mode integrates three fields that differ only by their
+  // gradient; heat sources and temperature-dependent sizes have one
+  // temperature, not three.
+  if (t.measure_tensor && heating) {
+    throw ConfigError("thermal.measure_tensor",
+                      "cannot be combined with the [heating] scenarios (shear_heating, hot slab, slab_power, "
+                      "ambient cycle): they act on one temperature field; use thermal.gradient instead");
+  }
+  if (t.measure_tensor && c.material.thermal_expansion != 0) {
+    throw ConfigError("material.thermal_expansion",
+                      "follows one temperature field, but thermal.measure_tensor integrates three: use "
+                      "thermal.gradient instead");
+  }
+  if (c.material.thermal_expansion != 0 && !is_zero(t.gradient)) {
+    throw ConfigError("material.thermal_expansion",
+                      "with a non-zero thermal.gradient the temperature G.x + theta jumps across the periodic "
+                      "boundary, so the grain sizes would too: set thermal.gradient = [0, 0, 0]");
+  }
 }
 
 // ------------------------------------------------------------------ derived

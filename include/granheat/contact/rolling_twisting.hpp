@@ -27,8 +27,8 @@ struct RollingResistance {
     Real dissipated = 0;
   };
   // w_roll: tangent-plane part of omega_j - omega_i.
-  [[nodiscard]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn, Real step,
-                              Real a_prev) const {
+  [[nodiscard]] [[gnu::always_inline]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn,
+                                                     Real step, Real a_prev) const {
     rotate_into_plane(psi, n);
     const Real k = rotational_stiffness(youngs_modulus, a);
     const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * psi.squaredNorm();
@@ -60,7 +60,8 @@ struct TwistResistance {
     Real moment = 0;  // on j, about n
     Real dissipated = 0;
   };
-  [[nodiscard]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step, Real a_prev) const {
+  [[nodiscard]] [[gnu::always_inline]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step,
+                                                     Real a_prev) const {
     const Real k = rotational_stiffness(youngs_modulus, a);
     const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * psi * psi;
     const Real stored_before = 0.5 * k * psi * psi;

@@ -43,8 +43,8 @@ struct TangentialSpring {
 
   // disp: stored displacement (updated); vt: tangential relative velocity of
   // j's contact point w.r.t. i's; fn: normal force magnitude.
-  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij, Real step,
-                              Real a_prev) const {
+  [[nodiscard]] [[gnu::always_inline]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn,
+                                                     Real m_ij, Real step, Real a_prev) const {
     rotate_into_plane(disp, n);
     const Real kt = youngs_modulus * a;
     // Energy the spring loses (or gains) by the change of stiffness alone.
