@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <ostream>
 #include <random>
 #include <set>
 #include <utility>
@@ -56,6 +57,8 @@ struct LatticeCase {
   Real contacts_per_grain;  // Z / 2
   Real factor;              // k l / H
 };
+// What gtest prints for the parameter (instead of its raw bytes).
+void PrintTo(const LatticeCase& c, std::ostream* os) { *os << c.name << " lattice, " << c.cells << "^3 cells"; }
 
 class ThermalLattice : public ::testing::TestWithParam<LatticeCase> {};
 

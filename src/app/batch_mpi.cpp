@@ -6,6 +6,8 @@
 
 #include <mpi.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -226,9 +228,9 @@ void work(const Sweep& sweep, const BatchOptions& options) {
 }  // namespace
 
 bool launched_by_mpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "PMI_RANK"})
-    if (std::getenv(v) != nullptr) return true;
-  return false;
+  constexpr std::array<const char*, 4> kLauncherVariables = {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE",
+                                                             "PMI_RANK"};
+  return std::ranges::any_of(kLauncherVariables, [](const char* v) { return std::getenv(v) != nullptr; });
 }
 
 MpiBatch::MpiBatch() {
@@ -244,7 +246,7 @@ MpiBatch::~MpiBatch() {
 }
 
 int MpiBatch::batch_main(const std::string& sweep_path, const std::string& shard, const BatchOptions& options_in,
-                         bool summary_only, std::ostream& log) {
+                         bool summary_only, std::ostream& log) const {
   Sweep sweep;
   BatchOptions options = options_in;
   // Every rank needs the sweep: the runs' command lines come from it.

@@ -57,7 +57,8 @@ void Particles::sort_spatially(const Vec3& lengths, Real bin) {
   for (int a = 0; a < 3; ++a) nb[a] = std::max(1L, static_cast<long>(lengths[a] / bin));
   auto cell_of = [&](const Vec3& x) {
     std::array<long, 3> c{};
-    for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<long>(x[a] / lengths[a] * nb[a]), 0L, nb[a] - 1);
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<long>(x[a] / lengths[a] * static_cast<Real>(nb[a])), 0L, nb[a] - 1);
     return (c[2] * nb[1] + c[1]) * nb[0] + c[0];
   };
   std::vector<long> key(size());

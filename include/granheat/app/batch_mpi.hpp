@@ -47,7 +47,7 @@ class MpiBatch {
   // (unexpected error), 128 + SIGTERM (stopped); the workers return 0 after
   // a successful start.
   int batch_main(const std::string& sweep_path, const std::string& shard, const BatchOptions& options,
-                 bool summary_only, std::ostream& log);
+                 bool summary_only, std::ostream& log) const;
 
  private:
   int rank_ = 0, size_ = 1;

@@ -5,6 +5,8 @@
 // serial sum).
 #include <omp.h>
 
+#include <algorithm>
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -32,7 +34,16 @@ T parallel_sum(std::size_t n, int threads, const T& zero, F&& f) {
     return total;
   }
   const auto chunks = static_cast<std::size_t>(threads);
-  std::vector<T> partial(chunks, zero);
+  // Partial sums on the stack for usual thread counts: no allocation per step.
+  constexpr std::size_t kOnStack = 16;
+  std::array<T, kOnStack> on_stack;
+  std::vector<T> on_heap;
+  T* partial = on_stack.data();
+  if (chunks > kOnStack) {
+    on_heap.assign(chunks, zero);
+    partial = on_heap.data();
+  }
+  std::fill_n(partial, chunks, zero);
 #pragma omp parallel num_threads(threads)
   {
     // Every chunk is summed even if OpenMP gave fewer threads than asked for.
@@ -40,7 +51,7 @@ T parallel_sum(std::size_t n, int threads, const T& zero, F&& f) {
     for (auto k = static_cast<std::size_t>(omp_get_thread_num()); k < chunks; k += team)
       for (std::size_t i = chunk_begin(n, chunks, k); i < chunk_begin(n, chunks, k + 1); ++i) partial[k] += f(i);
   }
-  for (const T& p : partial) total += p;
+  for (std::size_t k = 0; k < chunks; ++k) total += partial[k];
   return total;
 }
 

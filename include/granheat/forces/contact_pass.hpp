@@ -120,8 +120,8 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
     const Vec3& wi = w[i];
     const Vec3& wj = w[j];
 
-    const Vec3 v_rel =
-        v[j] - v[i] + cell.relative_velocity_offset(img, strain_rate, image_velocity) - (li * wi + lj * wj).cross(n);
+    const Vec3 v_rel = v[j] - v[i] + LeesEdwardsCell::relative_velocity_offset(img, strain_rate, image_velocity) -
+                       (li * wi + lj * wj).cross(n);
     const Real vn = v_rel.dot(n);
     const Vec3 vt = v_rel - vn * n;
 

@@ -70,7 +70,7 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   // Sub-steps for dt at the stability bound `stable` (throws for a fixed
   // count that is unstable).
   [[nodiscard]] long substeps(Real stable, Real dt) const;
-  void record(long substeps, Real stable);
+  void record(long n, Real stable);  // n sub-steps taken
   long fixed_substeps_;
   std::vector<Real> rate_;
 };
