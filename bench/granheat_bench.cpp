@@ -241,7 +241,7 @@ int main(int argc, char** argv) {
   app.add_flag("--sort,!--no-sort", sort_grains,
                "sort the grains spatially before the run (default), or keep the file's order");
   app.add_option("-w,--warmup", warmup, "untimed warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("-t,--threads", threads, "numerics.threads (OpenMP; granheat is not threaded yet)")
+  app.add_option("-t,--threads", threads, "numerics.threads: OpenMP threads of the contact pass and the grain loops")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   app.add_option("-g,--grains", grains,
