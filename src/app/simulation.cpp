@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
+#include <string>
 
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/sample.hpp"
@@ -49,6 +51,7 @@ void Simulation::init() {
   control_.damping_ratio = config_.cell.damping_ratio;
   // Compression at an inertial number of 0.01 far from the target.
   compression_rate_ = 0.01 * std::sqrt(d * derived_.normal_stress / derived_.grain_mass);
+  overlap_alarm_ = std::max(0.2, 10.0 * overlap_ratio);
   threads_ = config_.numerics.threads > 0 ? config_.numerics.threads : omp_get_max_threads();
   rebuild_neighbors();
   init_thermal();
@@ -333,26 +336,97 @@ void Simulation::reset_energy_budget() {
   external_work_ = 0.0;
   heat_generated_ = 0.0;
   has_last_power_ = false;
+  has_energy_baseline_ = false;
   std::fill(heat_deposit_.begin(), heat_deposit_.end(), 0.0);
 }
 
+namespace {
+
+// The largest overlap relative to the pair diameter in a contact pass.
+struct OverlapWatch {
+  Real max_ratio = 0.0;
+  Index i = -1, j = -1;
+  void operator()(const ContactRecord& c) {
+    const Real ratio = c.overlap / (c.contact_radius * c.contact_radius / c.overlap);  // a^2 = d_ij dn
+    if (ratio > max_ratio) {
+      max_ratio = ratio;
+      i = c.i;
+      j = c.j;
+    }
+  }
+};
+
+std::string num(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", x);
+  return buffer;
+}
+
+std::string vec(const Vec3& v) { return "(" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + ")"; }
+
+}  // namespace
+
 Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
   ContactSums sums(particles_.size());
+  OverlapWatch overlap;
   if (recorder) {
-    auto both = observe_all(sums, *recorder);
-    step(both);
+    auto all = observe_all(sums, overlap, *recorder);
+    step(all);
   } else {
-    step(sums);
+    auto both = observe_all(sums, overlap);
+    step(both);
   }
   auto t = timers_.time(Phase::Measure);
   Measurement m = measure_state(particles_, cell_, sums, time_, strain_);
   m.thermal = measure_thermal();
   m.external_work = external_work_;
   m.heat_generated = heat_generated_;
-  if (!std::isfinite(m.kinetic_energy) || !std::isfinite(m.sigma.sum()))
-    throw NumericalError("non-finite state at step " + std::to_string(steps_) +
-                         ": the time step (numerics.time_step_fraction) is likely too large");
+  check_health(m, overlap.max_ratio, overlap.i, overlap.j);
   return m;
+}
+
+void Simulation::check_health(const Measurement& m, Real max_overlap_ratio, Index overlap_i, Index overlap_j) {
+  const std::string at = "at step " + std::to_string(steps_) + " (time " + num(time_) + ")";
+  const std::string dt_hint = "the time step (numerics.time_step_fraction) is likely too large";
+  if (!std::isfinite(m.kinetic_energy) || !std::isfinite(m.sigma.sum())) {
+    // The grain where it started: a non-finite position first (its contacts
+    // then spread non-finite forces, and velocities, to its neighbours).
+    for (const std::vector<Vec3>* field : {&particles_.position, &particles_.velocity, &particles_.force}) {
+      for (std::size_t i = 0; i < particles_.size(); ++i) {
+        if ((*field)[i].allFinite()) continue;
+        throw NumericalError("non-finite state " + at + ": grain " + std::to_string(i) + " has position " +
+                             vec(particles_.position[i]) + ", velocity " + vec(particles_.velocity[i]) + ", force " +
+                             vec(particles_.force[i]) + "; " + dt_hint);
+      }
+    }
+    throw NumericalError("non-finite state " + at + " (cell lengths " + vec(cell_.lengths()) +
+                         "): the cell control (cell.mass_factor, cell.damping_ratio) is likely unstable, or " +
+                         dt_hint);
+  }
+  // Thermal expansion changes the sizes, hence overlaps and stored energy,
+  // outside the dynamics: only the finiteness is checked then.
+  if (config_.material.thermal_expansion != 0.0) return;
+  if (max_overlap_ratio > overlap_alarm_) {
+    throw NumericalError("overlap of " + num(max_overlap_ratio) + " pair diameters between grains " +
+                         std::to_string(overlap_i) + " and " + std::to_string(overlap_j) + " " + at +
+                         ", beyond the blow-up limit " + num(overlap_alarm_) + ": " + dt_hint +
+                         ", or the cell control (cell.mass_factor) is unstable");
+  }
+  if (phase_ == SimulationPhase::Compression) return;
+  const Real mechanical = m.kinetic_energy + m.elastic_energy;
+  const Real balance = mechanical - m.external_work + m.heat_generated;  // constant up to discretisation error
+  if (!has_energy_baseline_) {
+    energy_baseline_ = balance;
+    has_energy_baseline_ = true;
+    return;
+  }
+  const Real turnover = std::abs(m.external_work) + std::abs(m.heat_generated) + mechanical;
+  const Real excess = balance - energy_baseline_;
+  if (excess > 0.5 * turnover && excess > 0.0) {
+    throw NumericalError("the mechanical energy grew by " + num(excess) + " without work " + at + " (turnover " +
+                         num(turnover) + ", kinetic " + num(m.kinetic_energy) + ", elastic " + num(m.elastic_energy) +
+                         "): " + dt_hint + ", or the cell control (cell.mass_factor, cell.damping_ratio) is unstable");
+  }
 }
 
 }  // namespace granheat

@@ -294,7 +294,10 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(material, conductivity), positive),
       real(GH_FIELD(material, heat_capacity), positive),
       real(GH_FIELD(material, friction), non_negative),
-      real(GH_FIELD(material, restitution), open_closed(0, 1)),
+      // Below 0.01 the calibration of the Hertz damping (contact/restitution.cpp)
+      // takes seconds to minutes (an overdamped, stiff collision), for contacts
+      // that are perfectly inelastic for every practical purpose.
+      real(GH_FIELD(material, restitution), closed(0.01, 1)),
       boolean(GH_FIELD(material, rolling)),
       boolean(GH_FIELD(material, twisting)),
       real(GH_FIELD(material, rolling_limit), non_negative),

@@ -59,6 +59,13 @@ class Simulation {
   template <class Observer = NoObserver>
   ContactPassTotals step(Observer&& observe = {});
   // One step whose contact pass is measured; optionally records the contacts.
+  // Every measured step also checks the state for a numerical blow-up and
+  // throws NumericalError naming the step, the grain(s) and the likely
+  // cause: a non-finite position, velocity or force; an overlap beyond
+  // max(0.2, 10 dn*/d) of the pair diameter (dn*: the Hertz overlap at the
+  // target stress); mechanical energy growing by more than half of the
+  // energy turnover without work (the budget of simulation.hpp). With
+  // thermal expansion (sizes change outside the dynamics) only the first.
   Measurement step_and_measure(ContactRecorder* recorder = nullptr);
 
   [[nodiscard]] const Config& config() const { return config_; }
@@ -122,6 +129,7 @@ class Simulation {
   void advance_thermal(Real dt);
   void apply_initial_heating();
   void reset_energy_budget();
+  void check_health(const Measurement& m, Real max_overlap_ratio, Index overlap_i, Index overlap_j);
   void account_energy(const ContactPassTotals& totals);
   void deposit_heat(const ContactRecord& c) {
     heat_deposit_[c.i] += 0.5 * c.dissipated;
@@ -164,6 +172,9 @@ class Simulation {
   Real external_work_ = 0.0, heat_generated_ = 0.0;
   Real last_power_ = 0.0;
   bool has_last_power_ = false;
+  bool has_energy_baseline_ = false;  // blow-up check: KE + EE - W + Q at the first measured step
+  Real energy_baseline_ = 0.0;
+  Real overlap_alarm_ = 0.2;        // blow-up check: largest overlap / d_ij of a sane run
   bool diameters_changed_ = false;  // thermal expansion: check the list against the new sizes
 };
 
