@@ -15,6 +15,35 @@
 namespace granheat {
 namespace {
 
+// The image rounding equals std::nearbyint (halves to even) below 2^51, also
+// next to halves, stays within 1 beyond, and passes NaN and infinities
+// through (an earlier version converted them to an integer, which is
+// undefined: the sanitizer gate caught it).
+TEST(LeesEdwardsCell, NearestIntegerIsNearbyint) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<Real> u(-50.0, 50.0);
+  std::vector<Real> values = {0.0,
+                              -0.0,
+                              0.5,
+                              -0.5,
+                              1.5,
+                              -1.5,
+                              2.5,
+                              0.49999999999999994,
+                              -0.49999999999999994,
+                              std::nextafter(0.5, 1.0),
+                              1e15 + 0.5,
+                              0x1p50 + 0.5,
+                              -0x1p50 - 1.5};
+  for (int k = 0; k < 10000; ++k) values.push_back(u(rng));
+  for (Real v : values) EXPECT_EQ(LeesEdwardsCell::nearest_integer(v), std::nearbyint(v)) << v;
+  EXPECT_TRUE(std::isnan(LeesEdwardsCell::nearest_integer(std::numeric_limits<Real>::quiet_NaN())));
+  EXPECT_EQ(LeesEdwardsCell::nearest_integer(std::numeric_limits<Real>::infinity()),
+            std::numeric_limits<Real>::infinity());
+  for (Real big : {0x1p51, 0x1p53 + 2.0, 1e300, -1e300})  // beyond 2^51: within 1
+    EXPECT_LE(std::abs(LeesEdwardsCell::nearest_integer(big) - big), 1.0) << big;
+}
+
 std::vector<Vec3> test_cells() { return {Vec3(4, 4, 4), Vec3(6.5, 3.2, 5), Vec3(3, 7.3, 4.1), Vec3(10, 2.5, 2.5)}; }
 
 std::vector<Real> test_offsets(Real lx) {

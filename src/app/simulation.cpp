@@ -394,9 +394,12 @@ void Simulation::check_health(const Measurement& m, Real max_overlap_ratio, Inde
     for (const std::vector<Vec3>* field : {&particles_.position, &particles_.velocity, &particles_.force}) {
       for (std::size_t i = 0; i < particles_.size(); ++i) {
         if ((*field)[i].allFinite()) continue;
-        throw NumericalError("non-finite state " + at + ": grain " + std::to_string(i) + " has position " +
-                             vec(particles_.position[i]) + ", velocity " + vec(particles_.velocity[i]) + ", force " +
-                             vec(particles_.force[i]) + "; " + dt_hint);
+        std::string message = "non-finite state " + at;
+        message += ": grain " + std::to_string(i) + " has position " + vec(particles_.position[i]);
+        message += ", velocity " + vec(particles_.velocity[i]);
+        message += ", force " + vec(particles_.force[i]);
+        message += "; " + dt_hint;
+        throw NumericalError(message);
       }
     }
     throw NumericalError("non-finite state " + at + " (cell lengths " + vec(cell_.lengths()) +

@@ -115,9 +115,18 @@ class LeesEdwardsCell {
     x.z() = wrap_periodic(x.z(), length_.z());
   }
 
-  // round(v) for |v| < 2^62 (halves away from zero), without the libm call
-  // std::round is in a portable build: the hot pair loop calls it 3 times.
-  static Real nearest_integer(Real v) { return static_cast<Real>(static_cast<long long>(v + std::copysign(0.5, v))); }
+  // The integer nearest to v, halves to even (std::nearbyint in the default
+  // rounding mode), for |v| < 2^51, without the libm call std::round /
+  // std::nearbyint are in a portable build (the hot pair loop calls this 3
+  // times): adding and subtracting 1.5 2^52 rounds in the FPU. NaN and
+  // infinities pass through; beyond 2^51 the result is within 1 of v (image
+  // counts of wrapped positions are below 2). Which image is taken at an
+  // exact tie does not matter: both are equally near, and every caller uses
+  // this same function.
+  static Real nearest_integer(Real v) {
+    constexpr Real kShift = 0x1.8p52;
+    return (v + kShift) - kShift;
+  }
 
   static Real wrap_periodic(Real v, Real l) {
     Real w = v - l * std::floor(v / l);
