@@ -14,7 +14,9 @@ namespace granheat {
 namespace {
 
 int cell_index(Real x, Real width, int n) {
-  int c = static_cast<int>(std::floor(x / width));
+  const Real f = std::floor(x / width);
+  if (!(std::abs(f) < 1e9)) return 0;  // a non-finite position (blow-up, reported at the next measured step)
+  int c = static_cast<int>(f);
   c %= n;
   if (c < 0) c += n;
   return c;

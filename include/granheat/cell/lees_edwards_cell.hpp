@@ -66,7 +66,7 @@ class LeesEdwardsCell {
     d.x() -= length_.x() * nearest_integer(d.x() * inverse_length_.x());
     d.z() -= length_.z() * nearest_integer(d.z() * inverse_length_.z());
     p.branch = d;
-    p.image_y = static_cast<int>(k);
+    p.image_y = std::abs(k) < 1e9 ? static_cast<int>(k) : 0;  // k is NaN only for a blown-up grain
     return p;
   }
 
