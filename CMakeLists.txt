@@ -35,7 +35,25 @@ endif()
 file(GLOB_RECURSE GRANHEAT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp ${PROJECT_SOURCE_DIR}/src/app/batch_mpi.cpp)
 
+# The contact-law kernels (include/granheat/forces/contact_laws.hpp) are
+# compiled once per x86-64 instruction set and picked at run time; on other
+# processors only the generic one is built. No FMA contraction in them, so
+# that every kernel gives the same bits as the generic one.
+set(GRANHEAT_SIMD_X86 OFF)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(GRANHEAT_SIMD_X86 ON)
+endif()
+if(GRANHEAT_SIMD_X86)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mprefer-vector-width=512;-ffp-contract=off")
+else()
+  list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
+    ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp)
+endif()
 add_library(granheat_core STATIC ${GRANHEAT_SOURCES})
+target_compile_definitions(granheat_core PRIVATE GRANHEAT_SIMD_X86=$<BOOL:${GRANHEAT_SIMD_X86}>)
 target_include_directories(granheat_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(granheat_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(granheat_core PUBLIC GRANHEAT_VERSION="${PROJECT_VERSION}")
@@ -114,6 +132,11 @@ if(GRANHEAT_TESTS)
   endif()
   add_dependencies(granheat_tests granheat)
   gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
+  if(GRANHEAT_SIMD_X86)
+    add_test(NAME SimdKernels.ShareNoInlineCode
+      COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_core>"
+      COMMAND_EXPAND_LISTS)
+  endif()
 endif()
 
 # ---------------------------------------------------------------------------

@@ -325,7 +325,7 @@ TEST(ContactLawTangential, RotateIntoPlaneKeepsLength) {
     EXPECT_NEAR(v.normalized().dot(projected.normalized()), 1.0, 1e-14);
   }
   Vec3 zero = Vec3::Zero();
-  contact::rotate_into_plane(zero, Vec3::UnitX());
+  contact::rotate_into_plane(zero, Vec3(Vec3::UnitX()));
   EXPECT_TRUE(zero.isZero(0.0));
 }
 

@@ -22,31 +22,35 @@ struct RollingResistance {
   Real youngs_modulus = 1.0;
   Real limit_coefficient = 1.0;  // times a Fn
 
+  template <class V>
   struct Result {
-    Vec3 moment;  // on j
-    Real dissipated = 0;
+    V moment;  // on j
+    Real dissipated;
   };
-  // w_roll: tangent-plane part of omega_j - omega_i.
-  [[nodiscard]] [[gnu::always_inline]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn,
-                                                     Real step, Real a_prev) const {
+  // w_roll: tangent-plane part of omega_j - omega_i. V: Vec3 or LaneVec3;
+  // no data-dependent branch.
+  template <class V>
+  [[nodiscard]] [[gnu::always_inline]] Result<V> update(V& psi, const V& n, const V& w_roll, Real a, Real fn, Real step,
+                                                        Real a_prev) const {
     rotate_into_plane(psi, n);
     const Real k = rotational_stiffness(youngs_modulus, a);
-    const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * psi.squaredNorm();
-    const Real stored_before = 0.5 * k * psi.squaredNorm();
+    const Real stored2 = dot(psi, psi);
+    const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * stored2;
+    const Real stored_before = 0.5 * k * stored2;
     psi += w_roll * step;
-    Result r;
-    r.moment = -k * psi;
+    V moment = -k * psi;
     const Real limit = limit_coefficient * a * fn;
-    const Real m2 = r.moment.squaredNorm();
-    r.dissipated = stiffness_loss;
-    if (m2 > limit * limit) {
-      r.moment *= limit / std::sqrt(m2);
-      psi = k > 0.0 ? Vec3(-r.moment / k) : Vec3::Zero();
-      r.dissipated += stored_before - r.moment.dot(w_roll) * step - 0.5 * k * psi.squaredNorm();
-    }
-    return r;
+    const Real m2 = dot(moment, moment);
+    const bool capped = m2 > limit * limit;
+    moment *= capped ? limit / std::sqrt(capped ? m2 : 1.0) : 1.0;
+    const bool stiff = k > 0.0;
+    psi = select(capped, select(stiff, V(-moment / (stiff ? k : 1.0)), V(0.0 * moment)), psi);
+    const Real dissipated =
+        stiffness_loss + (capped ? stored_before - dot(moment, w_roll) * step - 0.5 * k * dot(psi, psi) : 0.0);
+    return {moment, dissipated};
   }
-  [[nodiscard]] Result update(Vec3& psi, const Vec3& n, const Vec3& w_roll, Real a, Real fn, Real step) const {
+  template <class V>
+  [[nodiscard]] Result<V> update(V& psi, const V& n, const V& w_roll, Real a, Real fn, Real step) const {
     return update(psi, n, w_roll, a, fn, step, a);
   }
 };
@@ -57,8 +61,8 @@ struct TwistResistance {
   Real friction = 0.4;
 
   struct Result {
-    Real moment = 0;  // on j, about n
-    Real dissipated = 0;
+    Real moment;  // on j, about n
+    Real dissipated;
   };
   [[nodiscard]] [[gnu::always_inline]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step,
                                                      Real a_prev) const {
@@ -66,16 +70,15 @@ struct TwistResistance {
     const Real stiffness_loss = 0.5 * (rotational_stiffness(youngs_modulus, a_prev) - k) * psi * psi;
     const Real stored_before = 0.5 * k * psi * psi;
     psi += w_twist * step;
-    Result r;
-    r.moment = -k * psi;
+    Real moment = -k * psi;
     const Real limit = limit_coefficient * friction * a * fn;
-    r.dissipated = stiffness_loss;
-    if (std::abs(r.moment) > limit) {
-      r.moment = std::copysign(limit, r.moment);
-      psi = k > 0.0 ? -r.moment / k : 0.0;
-      r.dissipated += stored_before - r.moment * w_twist * step - 0.5 * k * psi * psi;
-    }
-    return r;
+    const bool capped = std::abs(moment) > limit;
+    moment = capped ? std::copysign(limit, moment) : moment;
+    const bool stiff = k > 0.0;
+    psi = capped ? (stiff ? -moment / (stiff ? k : 1.0) : 0.0) : psi;
+    const Real dissipated =
+        stiffness_loss + (capped ? stored_before - moment * w_twist * step - 0.5 * k * psi * psi : 0.0);
+    return {moment, dissipated};
   }
   [[nodiscard]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step) const {
     return update(psi, w_twist, a, fn, step, a);

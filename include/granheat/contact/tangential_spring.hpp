@@ -17,17 +17,20 @@
 // on the grains, the stored energies and the dissipation add up.
 #include <cmath>
 
+#include "granheat/core/lane_vec3.hpp"
 #include "granheat/core/types.hpp"
 
 namespace granheat::contact {
 
-// Keep a history vector in the tangent plane of n, preserving its length.
-inline void rotate_into_plane(Vec3& v, const Vec3& n) {
-  const Real before = v.squaredNorm();
-  if (before == 0.0) return;
-  v -= v.dot(n) * n;
-  const Real after = v.squaredNorm();
-  if (after > 0.0) v *= std::sqrt(before / after);
+// Keep a history vector in the tangent plane of n, preserving its length
+// (a zero vector stays zero). Branch-free, for the SIMD contact loop.
+template <class V>
+[[gnu::always_inline]] inline void rotate_into_plane(V& v, const V& n) {
+  const Real before = dot(v, v);
+  v -= dot(v, n) * n;
+  const Real after = dot(v, v);
+  const bool rescale = after > 0.0;
+  v *= rescale ? std::sqrt(before / (rescale ? after : 1.0)) : 1.0;
 }
 
 struct TangentialSpring {
@@ -35,44 +38,49 @@ struct TangentialSpring {
   Real friction = 0.4;
   Real damping_ratio = 0.0;  // tangential damping (default off)
 
+  template <class V>
   struct Result {
-    Vec3 force;           // on j
-    Real dissipated = 0;  // sliding work + stiffness-change loss this step (see above)
-    bool sliding = false;
+    V force;          // on j
+    Real dissipated;  // sliding work + stiffness-change loss this step (see above)
+    bool sliding;
   };
 
   // disp: stored displacement (updated); vt: tangential relative velocity of
-  // j's contact point w.r.t. i's; fn: normal force magnitude.
-  [[nodiscard]] [[gnu::always_inline]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn,
-                                                     Real m_ij, Real step, Real a_prev) const {
+  // j's contact point w.r.t. i's; fn: normal force magnitude. V: Vec3 or
+  // LaneVec3. No data-dependent branch (sliding is a select).
+  template <class V>
+  [[nodiscard]] [[gnu::always_inline]] Result<V> update(V& disp, const V& n, const V& vt, Real a, Real fn, Real m_ij,
+                                                        Real step, Real a_prev) const {
     rotate_into_plane(disp, n);
     const Real kt = youngs_modulus * a;
+    const Real stored2 = dot(disp, disp);
     // Energy the spring loses (or gains) by the change of stiffness alone.
-    const Real stiffness_loss = 0.5 * youngs_modulus * (a_prev - a) * disp.squaredNorm();
-    const Real stored_before = 0.5 * kt * disp.squaredNorm();
+    const Real stiffness_loss = 0.5 * youngs_modulus * (a_prev - a) * stored2;
+    const Real stored_before = 0.5 * kt * stored2;
     disp += vt * step;
-    Result r;
-    r.force = -kt * disp;
-    if (damping_ratio > 0.0) r.force -= 2.0 * damping_ratio * std::sqrt(m_ij * kt) * vt;
+    V force = -kt * disp;
+    if (damping_ratio > 0.0) force -= 2.0 * damping_ratio * std::sqrt(m_ij * kt) * vt;
     const Real limit = friction * fn;
-    const Real f2 = r.force.squaredNorm();
-    r.dissipated = stiffness_loss;
-    if (f2 > limit * limit) {
-      const Real fmag = std::sqrt(f2);
-      r.force *= limit / fmag;
-      // Spring consistent with the capped force (no energy created).
-      disp = kt > 0.0 ? Vec3(-r.force / kt) : Vec3::Zero();
-      r.dissipated += stored_before - r.force.dot(vt) * step - 0.5 * kt * disp.squaredNorm();
-      r.sliding = true;
-    }
-    return r;
+    const Real f2 = dot(force, force);
+    const bool sliding = f2 > limit * limit;
+    // Coulomb: the force capped at mu Fn, the spring consistent with it (no
+    // energy created), the spring's energy balance dissipated.
+    force *= sliding ? limit / std::sqrt(sliding ? f2 : 1.0) : 1.0;
+    const bool stiff = kt > 0.0;
+    const V capped = select(stiff, V(-force / (stiff ? kt : 1.0)), V(0.0 * force));
+    disp = select(sliding, capped, disp);
+    const Real dissipated =
+        stiffness_loss + (sliding ? stored_before - dot(force, vt) * step - 0.5 * kt * dot(disp, disp) : 0.0);
+    return {force, dissipated, sliding};
   }
   // Same stiffness before and after (a contact of constant size).
-  [[nodiscard]] Result update(Vec3& disp, const Vec3& n, const Vec3& vt, Real a, Real fn, Real m_ij, Real step) const {
+  template <class V>
+  [[nodiscard]] Result<V> update(V& disp, const V& n, const V& vt, Real a, Real fn, Real m_ij, Real step) const {
     return update(disp, n, vt, a, fn, m_ij, step, a);
   }
-  [[nodiscard]] Real elastic_energy(const Vec3& disp, Real a) const {
-    return 0.5 * youngs_modulus * a * disp.squaredNorm();
+  template <class V>
+  [[nodiscard]] Real elastic_energy(const V& disp, Real a) const {
+    return 0.5 * youngs_modulus * a * dot(disp, disp);
   }
 };
 

@@ -10,6 +10,7 @@
 // The force on j from i is F = Fn n + Ft; i receives -F.
 // The Observer is called once per contact with a ContactRecord; use
 // NoObserver when nothing is measured (it compiles away).
+#include <algorithm>
 #include <cmath>
 #include <type_traits>
 #include <utility>
@@ -18,6 +19,7 @@
 #include "granheat/contact/conduction.hpp"
 #include "granheat/contact/contact_model.hpp"
 #include "granheat/contact/contact_table.hpp"
+#include "granheat/forces/contact_laws.hpp"
 #include "granheat/state/particles.hpp"
 
 namespace granheat {
@@ -38,22 +40,6 @@ struct ContactRecord {
 
 struct NoObserver {
   void operator()(const ContactRecord&) const {}
-};
-
-struct ContactPassTotals {
-  Real virial_yy = 0.0;     // sum_c F_y r_y (V sigma_yy of the contacts)
-  Real virial_xy = 0.0;     // sum_c F_x r_y (V sigma_xy of the contacts)
-  Real dissipated = 0.0;    // energy dissipated at all contacts in this step
-  Real virial_trace = 0.0;  // sum_c F . r_c (3 V p of the contacts)
-  Index contacts = 0;
-  ContactPassTotals& operator+=(const ContactPassTotals& o) {
-    virial_yy += o.virial_yy;
-    virial_xy += o.virial_xy;
-    dissipated += o.dissipated;
-    virial_trace += o.virial_trace;
-    contacts += o.contacts;
-    return *this;
-  }
 };
 
 // Fused conduction (PHYSICS.md 4-5): with the forces, the pass accumulates
@@ -82,6 +68,113 @@ struct PassSinks {
 
 namespace detail {
 
+// The pass runs over blocks of kContactBlock listed pairs in four stages,
+// each a short loop over the block's plain arrays (ContactBlock,
+// forces/contact_laws.hpp), so that the core overlaps many independent pairs
+// instead of waiting on one pair's chain of square roots and divisions:
+//   1. gather_touching, every listed pair: nearest image and distance, then
+//      the places of the touching pairs, without a branch on whether a pair
+//      touches (unpredictable);
+//   2. gather_motion, touching pairs: geometry, the grains' sizes, masses and
+//      velocities and the pair's history, copied into the block;
+//   3. the contact laws (contact/*.hpp), one pair per SIMD lane, compiled per
+//      instruction set (src/forces/contact_laws_body.hpp);
+//   4. scatter: history back to the table, forces, torques, the sums over
+//      contacts, heat flows and the observer, in pair order.
+// The result does not depend on the block size or the instruction set.
+
+// Stage 1 over pairs [begin, end) (at most kContactBlock): the geometry of
+// every pair at its place in the block, then the touching ones' places in
+// b.touching (the compaction is a separate tiny loop: with it in the same
+// loop, every store would wait for the previous pair's distance test). The
+// history of a pair that has separated is reset.
+[[gnu::noinline]] inline void gather_touching(const Particles& p, const LeesEdwardsCell& cell_in, ContactTable& table,
+                                              std::size_t begin, std::size_t end, ContactBlock& b) {
+  const LeesEdwardsCell cell = cell_in;  // a local copy: the stores into b cannot alias it
+  const Vec3* x = p.position.data();
+  const Real* diameter = p.diameter.data();
+  const Index* first = table.first.data();
+  const Index* second = table.second.data();
+  const Real* radius = table.contact_radius.data();
+  const std::size_t pairs = end - begin;
+  for (std::size_t q = 0; q < pairs; ++q) {
+    const std::size_t c = begin + q;
+    const Index i = first[c], j = second[c];
+    const PairImage img = cell.nearest_image(x[i], x[j]);
+    const Real dist2 = img.branch.squaredNorm();
+    const Real reach = 0.5 * diameter[i] + 0.5 * diameter[j];
+    const bool touching = dist2 < reach * reach;
+    b.pair_rx[q] = img.branch.x();
+    b.pair_ry[q] = img.branch.y();
+    b.pair_rz[q] = img.branch.z();
+    b.pair_dist2[q] = dist2;
+    b.pair_image_y[q] = img.image_y;
+    b.pair_touching[q] = touching ? 1 : 0;
+    // Rarely taken (a pair that separated this step): history is zero once reset.
+    if (static_cast<int>(!touching) & static_cast<int>(radius[c] != 0.0)) table.reset_history(c);
+  }
+  std::size_t m = 0;
+  for (std::size_t q = 0; q < pairs; ++q) {
+    b.touching[m] = static_cast<std::uint8_t>(q);
+    m += b.pair_touching[q];
+  }
+  b.count = m;
+  b.lanes = (m + kWidestVector - 1) / kWidestVector * kWidestVector;
+}
+
+// Stage 2: what the laws read from the pair, the grains and the table.
+template <bool Rolling, bool Twisting, bool Conductance>
+[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, std::size_t begin,
+                                     ContactBlock& b) {
+  const Vec3* v = p.velocity.data();
+  const Vec3* w = p.angular_velocity.data();
+  const Real* diameter = p.diameter.data();
+  const Real* mass = p.mass.data();
+  for (std::size_t k = 0; k < b.count; ++k) {
+    const std::size_t q = b.touching[k];
+    const std::size_t c = begin + q;
+    const Index i = table.first[c], j = table.second[c];
+    b.slot[k] = c;
+    b.i[k] = i;
+    b.j[k] = j;
+    b.rx[k] = b.pair_rx[q];
+    b.ry[k] = b.pair_ry[q];
+    b.rz[k] = b.pair_rz[q];
+    b.dist2[k] = b.pair_dist2[q];
+    b.image_y[k] = b.pair_image_y[q];
+    b.di[k] = diameter[i];
+    b.dj[k] = diameter[j];
+    b.mi[k] = mass[i];
+    b.mj[k] = mass[j];
+    const Vec3 dv = v[j] - v[i];
+    b.dvx[k] = dv.x();
+    b.dvy[k] = dv.y();
+    b.dvz[k] = dv.z();
+    b.wix[k] = w[i].x();
+    b.wiy[k] = w[i].y();
+    b.wiz[k] = w[i].z();
+    b.wjx[k] = w[j].x();
+    b.wjy[k] = w[j].y();
+    b.wjz[k] = w[j].z();
+    const Vec3& t = table.tangential_displacement[c];
+    b.tx[k] = t.x();
+    b.ty[k] = t.y();
+    b.tz[k] = t.z();
+    b.a_prev[k] = table.contact_radius[c];
+    if constexpr (Rolling) {
+      const Vec3& r = table.rolling_angle[c];
+      b.rox[k] = r.x();
+      b.roy[k] = r.y();
+      b.roz[k] = r.z();
+    }
+    if constexpr (Twisting) b.twist[k] = table.twist_angle[c];
+    if constexpr (Conductance) {
+      b.ks_i[k] = p.conductivity[static_cast<std::size_t>(i)];
+      b.ks_j[k] = p.conductivity[static_cast<std::size_t>(j)];
+    }
+  }
+}
+
 // Pairs [begin, end) of the table; per-grain sums go to `out` (zeroed by the
 // caller). Conduct: accumulate the fused heat flows of `heat`.
 template <bool Rolling, bool Twisting, bool Conduct, class Observer>
@@ -91,100 +184,55 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   constexpr bool kRecord = !std::is_same_v<Observer, NoObserver>;
   // The stored elastic energy, unless the observer says it never reads it.
   constexpr bool kEnergy = kRecord && !requires { Observer::skips_elastic_energy; };
+  constexpr bool kConductance = kRecord || Conduct;
   ContactPassTotals totals;
+  LawInputs in;
   const Vec3 strain_rate = cell.strain_rate();
-  const Real image_velocity = cell.image_velocity();
-  const Vec3* x = p.position.data();
-  const Vec3* v = p.velocity.data();
-  const Vec3* w = p.angular_velocity.data();
-  const Real* diameter = p.diameter.data();
-  const Real* mass = p.mass.data();
-  const Real* ks = p.conductivity.data();
-  for (std::size_t c = begin; c < end; ++c) {
-    const Index i = table.first[c], j = table.second[c];
-    const PairImage img = cell.nearest_image(x[i], x[j]);
-    const Real dist2 = img.branch.squaredNorm();
-    const Real ri = 0.5 * diameter[i], rj = 0.5 * diameter[j];
-    const Real reach = ri + rj;
-    if (dist2 >= reach * reach) {
-      if (table.contact_radius[c] != 0.0) table.reset_history(c);  // history is zero once reset
-      continue;
-    }
-    const Real dist = std::sqrt(dist2);
-    const Real overlap = reach - dist;
-    const Vec3 n = img.branch * (1.0 / dist);
-    const Real dij = contact::pair_diameter(diameter[i], diameter[j]);
-    const Real a = contact::contact_radius(dij, overlap);
-    const Real mij = contact::reduced_mass(mass[i], mass[j]);
-    const Real li = ri - 0.5 * overlap, lj = rj - 0.5 * overlap;
-    const Vec3& wi = w[i];
-    const Vec3& wj = w[j];
-
-    const Vec3 v_rel = v[j] - v[i] + LeesEdwardsCell::relative_velocity_offset(img, strain_rate, image_velocity) -
-                       (li * wi + lj * wj).cross(n);
-    const Real vn = v_rel.dot(n);
-    const Vec3 vt = v_rel - vn * n;
-
-    const Real fel = model.normal.elastic_force(a, overlap);
-    const Real fn = model.normal.force(a, overlap, mij, vn);
-    Real dissipated = (fel - fn) * vn * dt;  // damping power (fn - fel = -eta vn unless clamped)
-    const Real a_prev = table.contact_radius[c];
-    table.contact_radius[c] = a;
-    Vec3& disp = table.tangential_displacement[c];
-    const auto tang = model.tangential.update(disp, n, vt, a, fn, mij, dt, a_prev);
-    dissipated += tang.dissipated;
-    if (model.tangential.damping_ratio > 0.0 && !tang.sliding)  // viscous part -eta_t vt of Ft
-      dissipated -= (tang.force + model.tangential.youngs_modulus * a * disp).dot(vt) * dt;
-
-    const Vec3 fn_vec = fn * n;
-    const Vec3 f = fn_vec + tang.force;
-    out.force[j] += f;
-    out.force[i] -= f;
-    // Torques of the tangential force about each centre: -l n x Ft.
-    const Vec3 nxf = n.cross(tang.force);
-    out.torque[i] -= li * nxf;
-    out.torque[j] -= lj * nxf;
-
-    Real elastic = 0.0;
-    if constexpr (kEnergy) elastic = model.normal.elastic_energy(a, overlap) + model.tangential.elastic_energy(disp, a);
-    if constexpr (Rolling || Twisting) {
-      const Vec3 w_rel = wj - wi;
-      const Real w_n = w_rel.dot(n);
-      [[maybe_unused]] const Real kr = contact::rotational_stiffness(model.normal.youngs_modulus, a);
-      if constexpr (Rolling) {
-        const auto roll = model.rolling.update(table.rolling_angle[c], n, w_rel - w_n * n, a, fn, dt, a_prev);
-        out.torque[j] += roll.moment;
-        out.torque[i] -= roll.moment;
-        dissipated += roll.dissipated;
-        if constexpr (kEnergy) elastic += 0.5 * kr * table.rolling_angle[c].squaredNorm();
+  for (int axis = 0; axis < 3; ++axis) in.strain_rate[axis] = strain_rate[axis];
+  in.image_velocity = cell.image_velocity();
+  in.dt = dt;
+  const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kConductance, kEnergy});
+  ContactBlock b;
+  for (std::size_t block = begin; block < end; block += kContactBlock) {
+    gather_touching(p, cell, table, block, std::min(end, block + kContactBlock), b);
+    gather_motion<Rolling, Twisting, kConductance>(p, table, block, b);
+    laws(model, in, b);
+    totals.contacts += static_cast<Index>(b.count);
+    // Stage 4, in pair order.
+    for (std::size_t k = 0; k < b.count; ++k) {
+      const std::size_t c = b.slot[k];
+      const Index i = b.i[k], j = b.j[k];
+      table.contact_radius[c] = b.a[k];
+      table.tangential_displacement[c] = Vec3(b.tx[k], b.ty[k], b.tz[k]);
+      if constexpr (Rolling) table.rolling_angle[c] = Vec3(b.rox[k], b.roy[k], b.roz[k]);
+      if constexpr (Twisting) table.twist_angle[c] = b.twist[k];
+      const Vec3 f(b.fx[k], b.fy[k], b.fz[k]);
+      totals.virial_yy += f.y() * b.ry[k];
+      totals.virial_xy += f.x() * b.ry[k];
+      totals.dissipated += b.dissipated[k];
+      totals.virial_trace += b.fn[k] * b.dist[k];  // Ft is normal to r_c
+      out.force[j] += f;
+      out.force[i] -= f;
+      out.torque[i] += Vec3(b.tix[k], b.tiy[k], b.tiz[k]);
+      out.torque[j] += Vec3(b.tjx[k], b.tjy[k], b.tjz[k]);
+      if constexpr (Conduct) {
+        const Real conductance = b.conductance[k];
+        out.conductance_sum[i] += conductance;
+        out.conductance_sum[j] += conductance;
+        const Vec3 branch(b.rx[k], b.ry[k], b.rz[k]);
+        for (std::size_t field = 0; field < heat.fields; ++field) {
+          const Real* th = heat.theta + field * heat.grains;
+          const Real inflow_i = conductance * (heat.gradient[field].dot(branch) + th[j] - th[i]);  // heat into i
+          out.heat_flow[field * heat.grains + i] += inflow_i;
+          out.heat_flow[field * heat.grains + j] -= inflow_i;
+        }
       }
-      if constexpr (Twisting) {
-        const auto tw = model.twist.update(table.twist_angle[c], w_n, a, fn, dt, a_prev);
-        out.torque[j] += tw.moment * n;
-        out.torque[i] -= tw.moment * n;
-        dissipated += tw.dissipated;
-        if constexpr (kEnergy) elastic += 0.5 * kr * table.twist_angle[c] * table.twist_angle[c];
+      if constexpr (kRecord) {
+        const Vec3 n(b.nx[k], b.ny[k], b.nz[k]);
+        const Vec3 ft(b.ftx[k], b.fty[k], b.ftz[k]);
+        observe(ContactRecord{c, i, j, Vec3(b.rx[k], b.ry[k], b.rz[k]), n, b.overlap[k], b.a[k], b.fn[k] * n, ft,
+                              b.conductance[k], b.dissipated[k], kEnergy ? b.elastic[k] : 0.0});
       }
-    }
-    totals.virial_yy += f.y() * img.branch.y();
-    totals.virial_xy += f.x() * img.branch.y();
-    totals.dissipated += dissipated;
-    totals.virial_trace += fn * dist;  // Ft is normal to r_c
-    ++totals.contacts;
-    Real conductance = 0.0;
-    if constexpr (kRecord || Conduct) conductance = contact::conductance(a, ks[i], ks[j]);
-    if constexpr (Conduct) {
-      out.conductance_sum[i] += conductance;
-      out.conductance_sum[j] += conductance;
-      for (std::size_t k = 0; k < heat.fields; ++k) {
-        const Real* th = heat.theta + k * heat.grains;
-        const Real inflow_i = conductance * (heat.gradient[k].dot(img.branch) + th[j] - th[i]);  // heat into i
-        out.heat_flow[k * heat.grains + i] += inflow_i;
-        out.heat_flow[k * heat.grains + j] -= inflow_i;
-      }
-    }
-    if constexpr (kRecord) {
-      observe(ContactRecord{c, i, j, img.branch, n, overlap, a, fn_vec, tang.force, conductance, dissipated, elastic});
     }
   }
   return totals;

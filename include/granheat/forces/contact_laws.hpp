@@ -1,0 +1,125 @@
+#pragma once
+// Stage 3 of the contact pass (forces/contact_pass.hpp): the contact laws for
+// a block of touching pairs, one pair per SIMD lane.
+//
+// The laws are compiled once per instruction set (src/forces/contact_laws_*.cpp:
+// baseline x86-64 / SSE2, AVX2, AVX-512) and the widest one the CPU
+// runs is picked at the first call, so that a portable build gets the
+// machine's vector width. GRANHEAT_SIMD=generic|avx2|avx512 in the
+// environment forces one (an unknown or unsupported name is an error).
+// Every pass (threaded or observed) uses the same kernel, so results are
+// deterministic on a machine; kernels of different instruction sets agree
+// bitwise: no FMA contraction (-ffp-contract=off), no reassociation, the
+// sums over contacts done afterwards in pair order (tests/test_simd_kernels.cpp).
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "granheat/contact/contact_model.hpp"
+#include "granheat/core/types.hpp"
+
+namespace granheat {
+
+struct ContactPassTotals {
+  Real virial_yy = 0.0;     // sum_c F_y r_y (V sigma_yy of the contacts)
+  Real virial_xy = 0.0;     // sum_c F_x r_y (V sigma_xy of the contacts)
+  Real dissipated = 0.0;    // energy dissipated at all contacts in this step
+  Real virial_trace = 0.0;  // sum_c F . r_c (3 V p of the contacts)
+  Index contacts = 0;
+  ContactPassTotals& operator+=(const ContactPassTotals& o) {
+    virial_yy += o.virial_yy;
+    virial_xy += o.virial_xy;
+    dissipated += o.dissipated;
+    virial_trace += o.virial_trace;
+    contacts += o.contacts;
+    return *this;
+  }
+};
+
+namespace detail {
+
+inline constexpr std::size_t kContactBlock = 64;  // at most 256 (places are bytes)
+inline constexpr std::size_t kWidestVector = 8;   // doubles in an AVX-512 register
+static_assert(kContactBlock % kWidestVector == 0);
+
+// The touching pairs of one block of the pair list, as plain arrays
+// (aligned, so that the vector loops split the same way at every call).
+struct alignas(64) ContactBlock {
+  // 1. geometry of every pair of the block, at its place q (gather_touching)
+  Real pair_rx[kContactBlock]{}, pair_ry[kContactBlock]{}, pair_rz[kContactBlock]{}, pair_dist2[kContactBlock]{};
+  int pair_image_y[kContactBlock]{};
+  std::uint8_t pair_touching[kContactBlock]{};
+  std::uint8_t touching[kContactBlock]{};  // places q of the touching pairs
+  std::size_t count = 0;                   // touching pairs in the block
+  // count rounded up to whole vectors of the widest kernel: the laws run on
+  // all of them (the extra lanes hold an earlier pair's data, or the
+  // placeholder of the constructor, and nothing reads their results), so that no pair goes through a scalar
+  // remainder loop.
+  std::size_t lanes = 0;
+  // Below: the touching pairs k < count.
+  std::size_t slot[kContactBlock]{};
+  Index i[kContactBlock]{}, j[kContactBlock]{};
+  Real image_y[kContactBlock]{};
+  Real rx[kContactBlock]{}, ry[kContactBlock]{}, rz[kContactBlock]{}, dist2[kContactBlock]{};
+  Real di[kContactBlock]{}, dj[kContactBlock]{}, mi[kContactBlock]{}, mj[kContactBlock]{};
+  // 2. geometry, motion and history (gather_motion; the laws write the updated history over it)
+  Real dvx[kContactBlock]{}, dvy[kContactBlock]{}, dvz[kContactBlock]{};  // v_j - v_i
+  Real wix[kContactBlock]{}, wiy[kContactBlock]{}, wiz[kContactBlock]{};
+  Real wjx[kContactBlock]{}, wjy[kContactBlock]{}, wjz[kContactBlock]{};
+  Real tx[kContactBlock]{}, ty[kContactBlock]{}, tz[kContactBlock]{};  // tangential displacement
+  Real rox[kContactBlock]{}, roy[kContactBlock]{}, roz[kContactBlock]{}, twist[kContactBlock]{};
+  Real a_prev[kContactBlock]{}, ks_i[kContactBlock]{}, ks_j[kContactBlock]{};
+  // 3. results (contact laws)
+  Real nx[kContactBlock]{}, ny[kContactBlock]{}, nz[kContactBlock]{};
+  Real dist[kContactBlock]{}, overlap[kContactBlock]{}, a[kContactBlock]{}, fn[kContactBlock]{};
+  Real fx[kContactBlock]{}, fy[kContactBlock]{}, fz[kContactBlock]{};     // force on j
+  Real ftx[kContactBlock]{}, fty[kContactBlock]{}, ftz[kContactBlock]{};  // its tangential part
+  Real tix[kContactBlock]{}, tiy[kContactBlock]{}, tiz[kContactBlock]{};  // torque on i
+  Real tjx[kContactBlock]{}, tjy[kContactBlock]{}, tjz[kContactBlock]{};  // torque on j
+  Real dissipated[kContactBlock]{}, conductance[kContactBlock]{}, elastic[kContactBlock]{};
+
+  // Every lane a harmless contact (grains of diameter 3 at distance 1, at
+  // rest), so that the extra lanes of the first block compute finite numbers.
+  ContactBlock() {
+    for (std::size_t k = 0; k < kContactBlock; ++k) {
+      rx[k] = dist2[k] = 1.0;
+      di[k] = dj[k] = 3.0;
+      mi[k] = mj[k] = ks_i[k] = ks_j[k] = 1.0;
+    }
+  }
+};
+
+// What the laws need besides the model and the block (plain numbers, so
+// that the instruction-set kernels share no inline code with the rest).
+struct LawInputs {
+  Real strain_rate[3] = {0.0, 0.0, 0.0};  // dL/dt / L per axis
+  Real image_velocity = 0.0;              // gamma_dot Ly
+  Real dt = 0.0;
+};
+
+// Flags of a kernel: which laws and which per-contact results.
+struct LawFlags {
+  bool rolling = false, twisting = false;
+  bool conductance = false;  // b.conductance (fused conduction, observers)
+  bool energy = false;       // b.elastic (stored energy, observers)
+  [[nodiscard]] int index() const {
+    return (rolling ? 1 : 0) | (twisting ? 2 : 0) | (conductance ? 4 : 0) | (energy ? 8 : 0);
+  }
+};
+
+using ContactLawsKernel = void (*)(const ContactModel& model, const LawInputs& in, ContactBlock& b);
+
+// The kernel of the selected instruction set for these flags.
+ContactLawsKernel contact_laws_kernel(LawFlags flags);
+
+}  // namespace detail
+
+// The instruction sets whose kernels this CPU runs ("generic" first), the
+// one in use, and a way to choose (tests, benchmarks; throws Error for a
+// name that is not available).
+std::vector<std::string> available_simd_kernels();
+std::string simd_kernel();
+void select_simd_kernel(const std::string& name);
+
+}  // namespace granheat

@@ -1,0 +1,133 @@
+// The contact laws of a block of touching pairs (stage 3 of the contact pass,
+// include/granheat/forces/contact_laws.hpp), one pair per SIMD lane. Included
+// once per instruction set by contact_laws_<isa>.cpp, which defines
+// GRANHEAT_SIMD_NAMESPACE; everything here has internal linkage, so the
+// kernels of different instruction sets share no out-of-line code (the
+// SimdKernels.ShareNoInlineCode test checks the object files).
+#include <array>
+#include <cmath>
+#include <utility>
+
+#include "granheat/contact/conduction.hpp"
+#include "granheat/core/lane_vec3.hpp"
+#include "granheat/forces/contact_laws.hpp"
+
+namespace granheat::detail::GRANHEAT_SIMD_NAMESPACE {
+
+namespace {
+
+template <bool Rolling, bool Twisting, bool Conductance, bool Energy>
+void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBlock& b) {
+  const ContactModel model = model_in;  // a local copy: the stores into b cannot alias it
+  const std::size_t count = b.lanes;    // a multiple of the vector width
+  const Real dt = in.dt, image_velocity = in.image_velocity;
+  const Real ex = in.strain_rate[0], ey = in.strain_rate[1], ez = in.strain_rate[2];
+#pragma omp simd
+  for (std::size_t k = 0; k < count; ++k) {
+    // Geometry: r_c = x_j - x_i, n = r_c / |r_c|, dn = (d_i + d_j)/2 - |r_c|,
+    // a = sqrt(d_ij dn) (eq. 1), lever arms l = d/2 - dn/2.
+    const LaneVec3 branch{b.rx[k], b.ry[k], b.rz[k]};
+    const Real dist = std::sqrt(b.dist2[k]);
+    const LaneVec3 n = branch * (1.0 / dist);
+    const Real overlap = (0.5 * b.di[k] + 0.5 * b.dj[k]) - dist;
+    const Real a = contact::contact_radius(contact::pair_diameter(b.di[k], b.dj[k]), overlap);
+    const Real mij = contact::reduced_mass(b.mi[k], b.mj[k]);
+    const Real li = 0.5 * b.di[k] - 0.5 * overlap, lj = 0.5 * b.dj[k] - 0.5 * overlap;
+    const LaneVec3 wi{b.wix[k], b.wiy[k], b.wiz[k]};
+    const LaneVec3 wj{b.wjx[k], b.wjy[k], b.wjz[k]};
+    // Relative velocity of j's contact point w.r.t. i's, with the image's
+    // velocity jump and the affine dilation (LeesEdwardsCell::relative_velocity_offset).
+    const LaneVec3 offset{ex * branch.x + b.image_y[k] * image_velocity, ey * branch.y, ez * branch.z};
+    const LaneVec3 v_rel = LaneVec3{b.dvx[k], b.dvy[k], b.dvz[k]} + offset - cross(li * wi + lj * wj, n);
+    const Real vn = dot(v_rel, n);
+    const LaneVec3 vt = v_rel - vn * n;
+
+    const Real fel = model.normal.elastic_force(a, overlap);
+    const Real fn = model.normal.force(a, overlap, mij, vn);
+    Real dissipated = (fel - fn) * vn * dt;  // damping power (fn - fel = -eta vn unless clamped)
+    const Real a_prev = b.a_prev[k];
+    LaneVec3 disp{b.tx[k], b.ty[k], b.tz[k]};
+    const auto tang = model.tangential.update(disp, n, vt, a, fn, mij, dt, a_prev);
+    dissipated += tang.dissipated;
+    if (model.tangential.damping_ratio > 0.0)  // viscous part -eta_t vt of Ft, while sticking
+      dissipated -= tang.sliding ? 0.0 : dot(tang.force + model.tangential.youngs_modulus * a * disp, vt) * dt;
+    // Torques of the tangential force about each centre: -l n x Ft.
+    const LaneVec3 nxf = cross(n, tang.force);
+    LaneVec3 torque_i = -(li * nxf), torque_j = -(lj * nxf);
+
+    Real elastic = 0.0;
+    if constexpr (Energy) elastic = model.normal.elastic_energy(a, overlap) + model.tangential.elastic_energy(disp, a);
+    if constexpr (Rolling || Twisting) {
+      const LaneVec3 w_rel = wj - wi;
+      const Real w_n = dot(w_rel, n);
+      [[maybe_unused]] const Real kr = contact::rotational_stiffness(model.normal.youngs_modulus, a);
+      if constexpr (Rolling) {
+        LaneVec3 psi{b.rox[k], b.roy[k], b.roz[k]};
+        const auto roll = model.rolling.update(psi, n, w_rel - w_n * n, a, fn, dt, a_prev);
+        torque_j += roll.moment;
+        torque_i -= roll.moment;
+        dissipated += roll.dissipated;
+        if constexpr (Energy) elastic += 0.5 * kr * dot(psi, psi);
+        b.rox[k] = psi.x;
+        b.roy[k] = psi.y;
+        b.roz[k] = psi.z;
+      }
+      if constexpr (Twisting) {
+        Real psi = b.twist[k];
+        const auto tw = model.twist.update(psi, w_n, a, fn, dt, a_prev);
+        torque_j += tw.moment * n;
+        torque_i -= tw.moment * n;
+        dissipated += tw.dissipated;
+        if constexpr (Energy) elastic += 0.5 * kr * psi * psi;
+        b.twist[k] = psi;
+      }
+    }
+    const LaneVec3 f = fn * n + tang.force;  // on j from i
+
+    b.tx[k] = disp.x;
+    b.ty[k] = disp.y;
+    b.tz[k] = disp.z;
+    b.nx[k] = n.x;
+    b.ny[k] = n.y;
+    b.nz[k] = n.z;
+    b.dist[k] = dist;
+    b.overlap[k] = overlap;
+    b.a[k] = a;
+    b.fn[k] = fn;
+    b.fx[k] = f.x;
+    b.fy[k] = f.y;
+    b.fz[k] = f.z;
+    b.ftx[k] = tang.force.x;
+    b.fty[k] = tang.force.y;
+    b.ftz[k] = tang.force.z;
+    b.tix[k] = torque_i.x;
+    b.tiy[k] = torque_i.y;
+    b.tiz[k] = torque_i.z;
+    b.tjx[k] = torque_j.x;
+    b.tjy[k] = torque_j.y;
+    b.tjz[k] = torque_j.z;
+    b.dissipated[k] = dissipated;
+    if constexpr (Conductance) b.conductance[k] = contact::conductance(a, b.ks_i[k], b.ks_j[k]);  // eq. 4
+    if constexpr (Energy) b.elastic[k] = elastic;
+  }
+}
+
+template <int Flags>
+constexpr ContactLawsKernel kernel_for() {
+  return &contact_laws<(Flags & 1) != 0, (Flags & 2) != 0, (Flags & 4) != 0, (Flags & 8) != 0>;
+}
+
+template <int... F>
+constexpr auto make_table(std::integer_sequence<int, F...> /*unused*/) {
+  return std::array<ContactLawsKernel, sizeof...(F)>{kernel_for<F>()...};
+}
+
+}  // namespace
+
+// The 16 kernels of this instruction set, indexed by LawFlags::index().
+const ContactLawsKernel* kernel_table() {
+  static constexpr auto table = make_table(std::make_integer_sequence<int, 16>{});
+  return table.data();
+}
+
+}  // namespace granheat::detail::GRANHEAT_SIMD_NAMESPACE

@@ -1,0 +1,108 @@
+// Which instruction set's contact-law kernels run (include/granheat/forces/contact_laws.hpp).
+#include <cstdlib>
+#include <mutex>
+
+#include "granheat/core/error.hpp"
+#include "granheat/forces/contact_laws.hpp"
+
+namespace granheat {
+
+namespace detail {
+namespace simd_generic {
+const ContactLawsKernel* kernel_table();
+}
+#if GRANHEAT_SIMD_X86
+namespace simd_avx2 {
+const ContactLawsKernel* kernel_table();
+}
+namespace simd_avx512 {
+const ContactLawsKernel* kernel_table();
+}
+#endif
+}  // namespace detail
+
+namespace {
+
+struct SimdKernel {
+  const char* name;
+  const detail::ContactLawsKernel* (*table)();
+  bool (*supported)();
+};
+
+#if GRANHEAT_SIMD_X86
+// __builtin_cpu_supports also checks that the OS saves the vector state.
+// (FMA too: Eigen, included, insists on it with AVX-512; nothing here contracts.)
+bool avx2_supported() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+bool avx512_supported() {
+  return avx2_supported() && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
+}
+#endif
+bool always() { return true; }
+
+// Narrowest first.
+const SimdKernel kKernels[] = {
+    {"generic", &detail::simd_generic::kernel_table, &always},
+#if GRANHEAT_SIMD_X86
+    {"avx2", &detail::simd_avx2::kernel_table, &avx2_supported},
+    {"avx512", &detail::simd_avx512::kernel_table, &avx512_supported},
+#endif
+};
+
+const SimdKernel& find(const std::string& name) {
+  std::string known;
+  for (const SimdKernel& k : kKernels) {
+    if (name == k.name) {
+      if (!k.supported()) throw Error("SIMD kernel '" + name + "' is not supported by this CPU");
+      return k;
+    }
+    known += std::string(known.empty() ? "" : ", ") + k.name;
+  }
+  throw Error("unknown SIMD kernel '" + name + "' (this build has: " + known + ")");
+}
+
+// The widest supported, unless GRANHEAT_SIMD names one.
+const SimdKernel* initial() {
+  if (const char* env = std::getenv("GRANHEAT_SIMD"); env != nullptr && *env != '\0') {
+    try {
+      return &find(env);
+    } catch (const Error& e) {
+      throw Error(std::string("GRANHEAT_SIMD: ") + e.what());
+    }
+  }
+  const SimdKernel* best = &kKernels[0];
+  for (const SimdKernel& k : kKernels)
+    if (k.supported()) best = &k;
+  return best;
+}
+
+std::once_flag g_once;
+const SimdKernel* g_kernel = nullptr;
+
+const SimdKernel& current() {
+  std::call_once(g_once, [] {
+    if (g_kernel == nullptr) g_kernel = initial();
+  });
+  return *g_kernel;
+}
+
+}  // namespace
+
+detail::ContactLawsKernel detail::contact_laws_kernel(LawFlags flags) { return current().table()[flags.index()]; }
+
+std::vector<std::string> available_simd_kernels() {
+  std::vector<std::string> names;
+  for (const SimdKernel& k : kKernels)
+    if (k.supported()) names.emplace_back(k.name);
+  return names;
+}
+
+std::string simd_kernel() { return current().name; }
+
+void select_simd_kernel(const std::string& name) {
+  const SimdKernel& k = find(name);
+  current();  // the environment's choice is made (and checked) first
+  g_kernel = &k;
+}
+
+}  // namespace granheat
