@@ -25,6 +25,7 @@ namespace {
 
 struct SimdKernel {
   const char* name;
+  // cppcheck-suppress unusedStructMember ; read through current().table() (a false positive)
   const detail::ContactLawsKernel* (*table)();
   bool (*supported)();
 };

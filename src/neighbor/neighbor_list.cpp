@@ -126,21 +126,33 @@ bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell
   const Real d_gamma = (total_shear - shear_at_build_) / L.y();
   const Vec3 d_eps = L.cwiseQuotient(length_at_build_) - Vec3::Ones();
   const Real shear = total_shear - shear_at_build_;
+  // Displacement since the build (nearest image handles wrapping), minus the
+  // affine shear and dilation of the build position. The affine shear is
+  // that of the mean flow gamma_dot (y - Ly/2) e_x
+  // (LeesEdwardsCell::streaming_velocity), zero at mid-height: measured from
+  // y = 0 instead, every grain would carry a spurious uniform drift of half
+  // the offset change and the list would be rebuilt Ly / (2 radius) times too
+  // often. Plain components and local constants, so that the loop vectorizes.
+  const LeesEdwardsCell local = cell;  // NOLINT(performance-unnecessary-copy-initialization): kept in registers
+  const Real* x0 = position_at_build_.data()->data();
+  const Real* x = p.position.data()->data();
+  const Real inv_ly_build = 1.0 / length_at_build_.y();
+  const Real ex = d_eps.x(), ey = d_eps.y(), ez = d_eps.z();
+  auto displacement2 = [=](std::size_t i) {
+    const Vec3 a(x0[3 * i], x0[3 * i + 1], x0[3 * i + 2]);
+    Vec3 d = local.nearest_image(a, Vec3(x[3 * i], x[3 * i + 1], x[3 * i + 2])).branch;
+    d.x() -= shear * (a.y() * inv_ly_build - 0.5) + ex * a.x();
+    d.y() -= ey * a.y();
+    d.z() -= ez * a.z();
+    return d.x() * d.x() + d.y() * d.y() + d.z() * d.z();
+  };
   Real max2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max2) num_threads(threads) if (threads > 1)
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3& x0 = position_at_build_[i];
-    // Displacement since the build (nearest image handles wrapping), minus
-    // the affine shear and dilation of the build position. The affine shear
-    // is that of the mean flow gamma_dot (y - Ly/2) e_x
-    // (LeesEdwardsCell::streaming_velocity), zero at mid-height: measured
-    // from y = 0 instead, every grain would carry a spurious uniform drift of
-    // half the offset change and the list would be rebuilt Ly / (2 radius)
-    // times too often.
-    Vec3 d = cell.nearest_image(x0, p.position[i]).branch;
-    d.x() -= shear * (x0.y() / length_at_build_.y() - 0.5);
-    d -= d_eps.cwiseProduct(x0);
-    max2 = std::max(max2, d.squaredNorm());
+  const std::size_t n = p.size();
+  if (threads > 1) {
+#pragma omp parallel for schedule(static) reduction(max : max2) num_threads(threads)
+    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement2(i));
+  } else {
+    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement2(i));
   }
   const Real affine = (std::abs(d_gamma) + d_eps.cwiseAbs().maxCoeff()) * radius();
   // Grains that grew by up to `growth` reach further by as much.

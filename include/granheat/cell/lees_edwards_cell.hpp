@@ -129,6 +129,7 @@ class LeesEdwardsCell {
   }
 
   static Real wrap_periodic(Real v, Real l) {
+    if (v >= 0.0 && v < l) return v;  // the usual case: no division, no floor
     Real w = v - l * std::floor(v / l);
     if (w >= l) w -= l;  // v slightly negative rounds up to l
     return w;

@@ -42,9 +42,11 @@ struct RollingResistance {
     const Real limit = limit_coefficient * a * fn;
     const Real m2 = dot(moment, moment);
     const bool capped = m2 > limit * limit;
-    moment *= capped ? limit / std::sqrt(capped ? m2 : 1.0) : 1.0;
+    const Real m2_or_1 = capped ? m2 : 1.0;  // every SIMD lane divides by a non-zero
+    moment *= capped ? limit / std::sqrt(m2_or_1) : 1.0;
     const bool stiff = k > 0.0;
-    psi = select(capped, select(stiff, V(-moment / (stiff ? k : 1.0)), V(0.0 * moment)), psi);
+    const Real k_or_1 = stiff ? k : 1.0;
+    psi = select(capped, select(stiff, V(-moment / k_or_1), V(0.0 * moment)), psi);
     const Real dissipated =
         stiffness_loss + (capped ? stored_before - dot(moment, w_roll) * step - 0.5 * k * dot(psi, psi) : 0.0);
     return {moment, dissipated};
@@ -75,7 +77,8 @@ struct TwistResistance {
     const bool capped = std::abs(moment) > limit;
     moment = capped ? std::copysign(limit, moment) : moment;
     const bool stiff = k > 0.0;
-    psi = capped ? (stiff ? -moment / (stiff ? k : 1.0) : 0.0) : psi;
+    const Real k_or_1 = stiff ? k : 1.0;
+    psi = capped ? (stiff ? -moment / k_or_1 : 0.0) : psi;
     const Real dissipated =
         stiffness_loss + (capped ? stored_before - moment * w_twist * step - 0.5 * k * psi * psi : 0.0);
     return {moment, dissipated};

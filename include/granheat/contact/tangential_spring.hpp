@@ -30,7 +30,8 @@ template <class V>
   v -= dot(v, n) * n;
   const Real after = dot(v, v);
   const bool rescale = after > 0.0;
-  v *= rescale ? std::sqrt(before / (rescale ? after : 1.0)) : 1.0;
+  const Real after_or_1 = rescale ? after : 1.0;  // every SIMD lane divides by a non-zero
+  v *= rescale ? std::sqrt(before / after_or_1) : 1.0;
 }
 
 struct TangentialSpring {
@@ -65,9 +66,11 @@ struct TangentialSpring {
     const bool sliding = f2 > limit * limit;
     // Coulomb: the force capped at mu Fn, the spring consistent with it (no
     // energy created), the spring's energy balance dissipated.
-    force *= sliding ? limit / std::sqrt(sliding ? f2 : 1.0) : 1.0;
+    const Real f2_or_1 = sliding ? f2 : 1.0;  // every SIMD lane divides by a non-zero
+    force *= sliding ? limit / std::sqrt(f2_or_1) : 1.0;
     const bool stiff = kt > 0.0;
-    const V capped = select(stiff, V(-force / (stiff ? kt : 1.0)), V(0.0 * force));
+    const Real kt_or_1 = stiff ? kt : 1.0;
+    const V capped = select(stiff, V(-force / kt_or_1), V(0.0 * force));
     disp = select(sliding, capped, disp);
     const Real dissipated =
         stiffness_loss + (sliding ? stored_before - dot(force, vt) * step - 0.5 * kt * dot(disp, disp) : 0.0);

@@ -90,7 +90,8 @@ namespace detail {
 // history of a pair that has separated is reset.
 [[gnu::noinline]] inline void gather_touching(const Particles& p, const LeesEdwardsCell& cell_in, ContactTable& table,
                                               std::size_t begin, std::size_t end, ContactBlock& b) {
-  const LeesEdwardsCell cell = cell_in;  // a local copy: the stores into b cannot alias it
+  // A local copy: the stores into b cannot alias it, so its lengths stay in registers.
+  const LeesEdwardsCell cell = cell_in;  // NOLINT(performance-unnecessary-copy-initialization)
   const Vec3* x = p.position.data();
   const Real* diameter = p.diameter.data();
   const Index* first = table.first.data();

@@ -12,9 +12,19 @@ namespace granheat {
 
 inline void half_kick(Particles& p, Real dt, int threads = 1) {
   const Real h = 0.5 * dt;
-  parallel_for(p.size(), threads, [&](std::size_t i) {
-    p.velocity[i] += (h / p.mass[i]) * p.force[i];
-    p.angular_velocity[i] += (h / p.inertia[i]) * p.torque[i];
+  // Plain components, so that the loop vectorizes (two divisions per grain).
+  Real* v = p.velocity.data()->data();
+  Real* w = p.angular_velocity.data()->data();
+  const Real* f = p.force.data()->data();
+  const Real* t = p.torque.data()->data();
+  const Real* m = p.mass.data();
+  const Real* inertia = p.inertia.data();
+  parallel_for(p.size(), threads, [=](std::size_t i) {
+    const Real kv = h / m[i], kw = h / inertia[i];
+    for (std::size_t a = 0; a < 3; ++a) {
+      v[3 * i + a] += kv * f[3 * i + a];
+      w[3 * i + a] += kw * t[3 * i + a];
+    }
   });
 }
 
