@@ -17,7 +17,6 @@
 namespace granheat {
 namespace {
 
-using test::brute_pairs;
 using test::includes_all;
 using test::list_pairs;
 
@@ -71,7 +70,7 @@ TEST(NeighborList, BuildMatchesBruteForce) {
       NeighborList list(p.max_diameter(), kSkin);
       list.build(p, cell);
       expect_sorted_half_list(list);
-      const auto expect = brute_pairs(p, cell, list.radius());
+      const auto expect = test::brute_pairs_within_reach(p, cell, kSkin);
       ASSERT_EQ(list_pairs(list), expect) << "L=" << L.transpose() << " s=" << s;
       pairs += static_cast<long>(expect.size());
       ++cases;
@@ -113,7 +112,7 @@ TEST(NeighborList, PeculiarMovesBelowHalfSkinNeedNoRebuild) {
       cell.wrap(p.position[i], p.velocity[i]);
     }
     EXPECT_FALSE(list.needs_rebuild(p, cell, 12.5)) << "s=" << s;
-    EXPECT_TRUE(includes_all(list_pairs(list), brute_pairs(p, cell, list.cutoff()))) << "s=" << s;
+    EXPECT_TRUE(includes_all(list_pairs(list), test::brute_pairs_within_reach(p, cell, 0.0))) << "s=" << s;
     // One grain further than skin / 2 from its build position: rebuild.
     Vec3 x = p.position[5];
     p.position[5] += 0.52 * kSkin * Vec3(0.0, 1.0, 0.0);
@@ -153,7 +152,7 @@ TEST(NeighborList, AffineShearWithinAllowanceNeedsNoRebuild) {
     const Real allowed = kSkin / list.radius() * L.y();  // ds at which d_gamma r = skin
     shear_affinely(p, cell, 0.95 * allowed);
     EXPECT_FALSE(list.needs_rebuild(p, cell, -4.0 + 0.95 * allowed)) << "s0=" << s0;
-    EXPECT_TRUE(includes_all(list_pairs(list), brute_pairs(p, cell, list.cutoff()))) << "s0=" << s0;
+    EXPECT_TRUE(includes_all(list_pairs(list), test::brute_pairs_within_reach(p, cell, 0.0))) << "s0=" << s0;
     // Beyond the allowance the list asks for a rebuild (also when the grains
     // did not follow the flow: the offset change alone).
     shear_affinely(p, cell, 0.1 * allowed);
@@ -168,7 +167,7 @@ TEST(NeighborList, ListStaysCompleteInShearedBreathingCell) {
   // A run-like sequence: shear offset advancing, the height breathing
   // (affine dilation), grains jiggling and crossing the y boundary; rebuild
   // only when needs_rebuild says so. At every step the list must hold every
-  // pair closer than the cutoff.
+  // touching pair.
   std::mt19937_64 rng(47);
   std::normal_distribution<Real> g;
   const Vec3 L0(6.0, 7.0, 4.5);
@@ -197,7 +196,7 @@ TEST(NeighborList, ListStaysCompleteInShearedBreathingCell) {
       list.set_reference_shear(total_shear);
       ++rebuilds;
     }
-    ASSERT_TRUE(includes_all(list_pairs(list), brute_pairs(p, cell, list.cutoff()))) << "step " << step;
+    ASSERT_TRUE(includes_all(list_pairs(list), test::brute_pairs_within_reach(p, cell, 0.0))) << "step " << step;
   }
   EXPECT_GT(rebuilds, 2);
   // The skin does its job: the affine shear uses up the skin in about

@@ -118,6 +118,20 @@ inline std::vector<std::pair<Index, Index>> brute_pairs(const Particles& p, cons
   return out;
 }
 
+// Every pair (i < j) whose nearest-image distance is below its reach
+// (d_i + d_j)/2 plus `margin`, by O(N^2).
+inline std::vector<std::pair<Index, Index>> brute_pairs_within_reach(const Particles& p, const LeesEdwardsCell& cell,
+                                                                     Real margin) {
+  std::vector<std::pair<Index, Index>> out;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const Real r = 0.5 * (p.diameter[i] + p.diameter[j]) + margin;
+      if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < r * r)
+        out.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
+    }
+  return out;
+}
+
 // Pairs actually in contact (centre distance below the sum of radii).
 inline std::vector<std::pair<Index, Index>> contact_pairs(const Particles& p, const LeesEdwardsCell& cell) {
   std::vector<std::pair<Index, Index>> out;

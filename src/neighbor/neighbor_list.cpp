@@ -91,14 +91,15 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell) {
 
   first_.clear();
   second_.clear();
-  const Real r2 = r * r;
   std::vector<Index> row;
   for (std::size_t i = 0; i < n; ++i) {
     row.clear();
     for (int c : stencil[grain_cell[i]])
       for (Index j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
         if (static_cast<std::size_t>(j) <= i) continue;
-        if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < r2) row.push_back(j);
+        // The pair's own reach plus the skin (at most the cells' radius).
+        const Real reach = 0.5 * (p.diameter[i] + p.diameter[static_cast<std::size_t>(j)]) + skin_;
+        if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < reach * reach) row.push_back(j);
       }
     std::sort(row.begin(), row.end());
     for (Index j : row) {

@@ -2,7 +2,11 @@
 // Linked cells + half Verlet list with skin for the Lees-Edwards cell.
 //
 // The list holds every pair (i < j) whose nearest-image distance is below
-// cutoff + skin at build time; images are recomputed per step by the cell, so
+// its own reach (d_i + d_j)/2 plus the skin at build time (the cells are
+// sized for the largest diameter, `cutoff`, plus the skin: radius()); with
+// the pair's own reach rather than the largest, a polydisperse list has
+// fewer pairs to test every step (a quarter fewer for d in [0.9, 1.1] and a
+// skin of 0.1 d). Images are recomputed per step by the cell, so
 // the list stays valid for any shear offset and height as long as no pair can
 // have closed in by more than the skin since the build. That is checked with
 // the peculiar displacements (relative to the affine shear and dilation of
