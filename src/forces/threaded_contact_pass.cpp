@@ -49,11 +49,6 @@ ContactPassTotals run_range(const Particles& p, const LeesEdwardsCell& cell, Con
   return range_dispatch<false, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
 }
 
-template <class T>
-void zero(std::vector<T>& v, std::size_t n, const T& zero_value) {
-  v.assign(n, zero_value);
-}
-
 }  // namespace
 
 ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
@@ -84,13 +79,27 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
              conduct ? request.conductance_sum->data() : nullptr};
       observe = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};
     } else {
-      zero(s.force, n, Vec3(Vec3::Zero()));
-      zero(s.torque, n, Vec3(Vec3::Zero()));
+      // The pairs are sorted by i < j: this chunk touches no grain below its
+      // first pair's i, so only [low, n) is zeroed here and added below.
+      const auto [begin, end] = chunk(t);
+      s.low = begin < end ? static_cast<std::size_t>(table.first[begin]) : n;
+      const std::size_t low = s.low;
+      s.force.resize(n);
+      s.torque.resize(n);
+      std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(low), s.force.end(), Vec3::Zero());
+      std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(low), s.torque.end(), Vec3::Zero());
       if (conduct) {
-        zero(s.inflow, heat.fields * n, 0.0);
-        zero(s.conductance_sum, n, 0.0);
+        s.inflow.resize(heat.fields * n);
+        s.conductance_sum.resize(n);
+        for (std::size_t f = 0; f < heat.fields; ++f)
+          std::fill(s.inflow.begin() + static_cast<std::ptrdiff_t>(f * n + low),
+                    s.inflow.begin() + static_cast<std::ptrdiff_t>((f + 1) * n), 0.0);
+        std::fill(s.conductance_sum.begin() + static_cast<std::ptrdiff_t>(low), s.conductance_sum.end(), 0.0);
       }
-      if (request.heat_deposit) zero(s.deposit, n, 0.0);
+      if (request.heat_deposit) {
+        s.deposit.resize(n);
+        std::fill(s.deposit.begin() + static_cast<std::ptrdiff_t>(low), s.deposit.end(), 0.0);
+      }
       s.network.clear();
       out = {s.force.data(), s.torque.data(), conduct ? s.inflow.data() : nullptr,
              conduct ? s.conductance_sum.data() : nullptr};
@@ -110,11 +119,14 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
     const int team = omp_get_num_threads();
     for (int t = omp_get_thread_num(); t < threads; t += team) run_thread(t);
 #pragma omp barrier
-      // Add the other threads' sums in thread order, grain by grain.
+    // Add the other threads' sums in thread order, grain by grain.
+    std::size_t low = n;
+    for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) low = std::min(low, scratch_[k].low);
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = low; i < n; ++i) {
       for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
         const Scratch& s = scratch_[k];
+        if (i < s.low) continue;  // untouched by chunk k
         p.force[i] += s.force[i];
         p.torque[i] += s.torque[i];
         if (conduct) {

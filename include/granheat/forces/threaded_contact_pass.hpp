@@ -42,6 +42,7 @@ class ThreadedContactPass {
     std::vector<Real> inflow, conductance_sum, deposit;
     ThermalNetwork network;
     ContactPassTotals totals;
+    std::size_t low = 0;  // the smallest grain index the chunk touches (its sums are [low, n))
   };
   std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
 };
