@@ -20,7 +20,7 @@ template <bool Rolling, bool Twisting, bool Conductance, bool Energy>
 void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBlock& b) {
   const ContactModel model = model_in;  // a local copy: the stores into b cannot alias it
   const std::size_t count = b.lanes;    // a multiple of the vector width
-  const Real dt = in.dt, image_velocity = in.image_velocity;
+  const Real dt = in.dt, image_velocity = in.image_velocity, uniform_ks = in.uniform_conductivity;
   const Real ex = in.strain_rate[0], ey = in.strain_rate[1], ez = in.strain_rate[2];
 #pragma omp simd
   for (std::size_t k = 0; k < count; ++k) {
@@ -107,7 +107,9 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
     b.tjy[k] = torque_j.y;
     b.tjz[k] = torque_j.z;
     b.dissipated[k] = dissipated;
-    if constexpr (Conductance) b.conductance[k] = contact::conductance(a, b.ks_i[k], b.ks_j[k]);  // eq. 4
+    if constexpr (Conductance)  // eq. 4
+      b.conductance[k] = uniform_ks >= 0.0 ? contact::conductance(a, uniform_ks, uniform_ks)
+                                           : contact::conductance(a, b.ks_i[k], b.ks_j[k]);
     if constexpr (Energy) b.elastic[k] = elastic;
   }
 }

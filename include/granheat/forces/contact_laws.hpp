@@ -96,6 +96,8 @@ struct LawInputs {
   Real strain_rate[3] = {0.0, 0.0, 0.0};  // dL/dt / L per axis
   Real image_velocity = 0.0;              // gamma_dot Ly
   Real dt = 0.0;
+  // >= 0: every grain has this conductivity, and the pass skips ks_i, ks_j.
+  Real uniform_conductivity = -1.0;
 };
 
 // Flags of a kernel: which laws and which per-contact results.

@@ -125,7 +125,7 @@ namespace detail {
 
 // Stage 2: what the laws read from the pair, the grains and the table.
 template <bool Rolling, bool Twisting, bool Conductance>
-[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, std::size_t begin,
+[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, std::size_t begin, bool uniform_ks,
                                      ContactBlock& b) {
   const Vec3* v = p.velocity.data();
   const Vec3* w = p.angular_velocity.data();
@@ -169,7 +169,7 @@ template <bool Rolling, bool Twisting, bool Conductance>
       b.roz[k] = r.z();
     }
     if constexpr (Twisting) b.twist[k] = table.twist_angle[c];
-    if constexpr (Conductance) {
+    if (Conductance && !uniform_ks) {
       b.ks_i[k] = p.conductivity[static_cast<std::size_t>(i)];
       b.ks_j[k] = p.conductivity[static_cast<std::size_t>(j)];
     }
@@ -192,11 +192,16 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   for (int axis = 0; axis < 3; ++axis) in.strain_rate[axis] = strain_rate[axis];
   in.image_velocity = cell.image_velocity();
   in.dt = dt;
+  if constexpr (kConductance) {
+    const Real* ks = p.conductivity.data();
+    if (p.size() > 0 && std::all_of(ks, ks + p.size(), [&](Real k) { return k == ks[0]; }))
+      in.uniform_conductivity = ks[0];
+  }
   const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kConductance, kEnergy});
   ContactBlock b;
   for (std::size_t block = begin; block < end; block += kContactBlock) {
     gather_touching(p, cell, table, block, std::min(end, block + kContactBlock), b);
-    gather_motion<Rolling, Twisting, kConductance>(p, table, block, b);
+    gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
     // Stage 4, in pair order.
