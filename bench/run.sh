@@ -170,7 +170,12 @@ run_granheat() {
   local logf=$LOGDIR/granheat_${v}_g${g}_t${t}_r${rep}.log
   local grains_opt=()
   [[ $data == "$DATA" && $g -ne 5000 ]] && grains_opt=(-g "$g")
-  if ! "$BENCH" -v "$v" -t "$t" -n "$n" -w "$w" -d "$data" "${grains_opt[@]}" --timers >"$logf.out" 2>"$logf"; then
+  # On the cores the peers' ranks are bound to (mpirun --bind-to core puts
+  # rank k on core k): the two vCPUs of the VM differ by ~20 % in speed, so
+  # an unpinned run would compare codes on different cores.
+  local pin=()
+  if [[ ${MPI_BIND:-core} == core ]] && command -v taskset >/dev/null; then pin=(taskset -c "0-$((t - 1))"); fi
+  if ! "${pin[@]}" "$BENCH" -v "$v" -t "$t" -n "$n" -w "$w" -d "$data" "${grains_opt[@]}" --timers >"$logf.out" 2>"$logf"; then
     log "granheat $v t=$t g=$g FAILED (see $logf)"; return 0
   fi
   local line; line=$(grep '^BENCH ' "$logf.out")

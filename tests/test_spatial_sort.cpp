@@ -1,0 +1,57 @@
+// Particles::sort_spatially: a permutation (every grain's data moves
+// together), and it brings neighbours close in memory: the index distance
+// of near pairs drops from ~N/2 for a random order to about one x-y slab of
+// bins.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <vector>
+
+#include "test_support.hpp"
+
+namespace granheat {
+namespace {
+
+// The q-quantile of |i - j| over pairs closer than r (brute force in a periodic cube).
+double index_distance(const Particles& p, const LeesEdwardsCell& cell, Real r, double q) {
+  std::vector<double> gaps;
+  for (const auto& [i, j] : test::brute_pairs(p, cell, r)) gaps.push_back(static_cast<double>(j - i));
+  EXPECT_GT(gaps.size(), p.size());
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(gaps.size()));
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(k), gaps.end());
+  return gaps[k];
+}
+
+TEST(SpatialSort, IsAPermutationThatBringsNeighboursClose) {
+  const Vec3 L(24.0, 24.0, 24.0);
+  Particles p = test::random_grains(8000, L, 1.0, 0.2, 11);
+  for (std::size_t i = 0; i < p.size(); ++i) p.velocity[i] = Vec3(static_cast<Real>(i), 0.0, 0.0);  // a tag
+  const LeesEdwardsCell cell(L, 0.0);
+  const double before = index_distance(p, cell, 1.5, 0.75);
+  std::map<double, std::pair<Vec3, Real>> by_tag;
+  for (std::size_t i = 0; i < p.size(); ++i) by_tag[p.velocity[i].x()] = {p.position[i], p.diameter[i]};
+
+  p.sort_spatially(L, 1.2);
+  const double after = index_distance(p, cell, 1.5, 0.75);
+  std::vector<double> tags;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    tags.push_back(p.velocity[i].x());
+    const auto& [x, d] = by_tag.at(p.velocity[i].x());  // the same grain's position and size
+    EXPECT_EQ(p.position[i], x);
+    EXPECT_EQ(p.diameter[i], d);
+    EXPECT_EQ(p.id[i], static_cast<Index>(i));
+  }
+  std::sort(tags.begin(), tags.end());
+  EXPECT_EQ(std::adjacent_find(tags.begin(), tags.end()), tags.end());  // no grain twice
+  // Third quartile of the index distance of near pairs: random order ~N/2
+  // (4031 measured); 20^3 bins in lexicographic order put the next z layer
+  // 400 bins (~400 grains) away (402 measured). (A Morton order gives 98
+  // here but was slower in the 1e5-grain benchmark: its jumps across octant
+  // boundaries cost more than the slab distance.)
+  EXPECT_GT(before, 2500.0);
+  EXPECT_LT(after, 600.0) << "before " << before;
+}
+
+}  // namespace
+}  // namespace granheat
