@@ -190,8 +190,9 @@ void Simulation::advance_thermal(Real dt) {
   });
   // Fused: one Euler step with the inflows of the last pass, unless the step
   // needs sub-cycling; otherwise the integrator over the network.
-  if (!(fused_flows_ && explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_,
-                                                                 particles_.position, peculiar_velocity_, dt)))
+  if (!(fused_flows_ &&
+        explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_, particles_.position,
+                                                 peculiar_velocity_, dt, threads_)))
     thermal_integrator_->advance(thermal_, thermal_network(), particles_.position, peculiar_velocity_, dt);
   fused_flows_ = false;
   if (!reference_diameter_.empty()) {

@@ -57,10 +57,6 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
   const int threads = std::max(1, request.threads);
   const ConductionInPass& heat = request.conduction;
   const bool conduct = heat.fields > 0;
-  if (conduct) {
-    request.inflow->assign(heat.fields * n, 0.0);
-    request.conductance_sum->assign(n, 0.0);
-  }
   if (request.network) request.network->clear();
   if (scratch_.size() != static_cast<std::size_t>(threads)) scratch_.resize(static_cast<std::size_t>(threads));
 
@@ -72,9 +68,13 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
     Scratch& s = scratch_[static_cast<std::size_t>(t)];
     PassSinks out;
     SinkObserver observe{nullptr, nullptr};
-    if (t == 0) {
+    if (t == 0) {  // (the others do not touch these arrays before the barrier)
       std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
       std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+      if (conduct) {
+        request.inflow->assign(heat.fields * n, 0.0);
+        request.conductance_sum->assign(n, 0.0);
+      }
       out = {p.force.data(), p.torque.data(), conduct ? request.inflow->data() : nullptr,
              conduct ? request.conductance_sum->data() : nullptr};
       observe = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};

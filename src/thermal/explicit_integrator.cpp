@@ -4,6 +4,7 @@
 #include <string>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/parallel.hpp"
 #include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
@@ -55,30 +56,35 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
 
 bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& inflow,
                                                    const std::vector<Real>& conductance_sum, const std::vector<Vec3>& x,
-                                                   const std::vector<Vec3>& advection, Real dt) {
+                                                   const std::vector<Vec3>& advection, Real dt, int threads) {
   const std::size_t n = s.grains;
   // Gershgorin bound min C_i / (sum_c H_c + h_i), as explicit_stable_step.
-  Real stable = std::numeric_limits<Real>::infinity();
-  for (std::size_t i = 0; i < n; ++i) {
+  auto bound = [&](std::size_t i) {
     const Real sum_h = s.ambient_conductance[i] + conductance_sum[i];
-    if (!s.fixed[i] && sum_h > 0.0) stable = std::min(stable, s.capacity[i] / sum_h);
+    return !s.fixed[i] && sum_h > 0.0 ? s.capacity[i] / sum_h : std::numeric_limits<Real>::infinity();
+  };
+  Real stable = std::numeric_limits<Real>::infinity();
+  if (threads > 1) {
+#pragma omp parallel for schedule(static) reduction(min : stable) num_threads(threads)
+    for (std::size_t i = 0; i < n; ++i) stable = std::min(stable, bound(i));
+  } else {
+    for (std::size_t i = 0; i < n; ++i) stable = std::min(stable, bound(i));
   }
   if (substeps(stable, dt) != 1) return false;
   // The rates of conduction_rates + add_advection, then one Euler step.
-  for (std::size_t f = 0; f < s.fields(); ++f) {
-    const Vec3& g = s.gradient[f];
-    const Real* q = inflow.data() + f * n;
-    Real* th = s.field(f);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (s.fixed[i]) continue;
-      Real rate = q[i] + s.source[i];
+  parallel_for(n, threads, [&](std::size_t i) {
+    if (s.fixed[i]) return;
+    for (std::size_t f = 0; f < s.fields(); ++f) {
+      const Vec3& g = s.gradient[f];
+      Real* th = s.field(f);
+      Real rate = inflow[f * n + i] + s.source[i];
       if (s.ambient_conductance[i] > 0.0)
         rate += s.ambient_conductance[i] * (s.ambient_temperature - g.dot(x[i]) - th[i]);
       rate /= s.capacity[i];
       if (!advection.empty()) rate -= g.dot(advection[i]);
       th[i] += dt * rate;
     }
-  }
+  });
   record(1, stable);
   return true;
 }

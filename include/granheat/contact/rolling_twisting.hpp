@@ -39,16 +39,9 @@ struct RollingResistance {
     const Real stored_before = 0.5 * k * stored2;
     psi += w_roll * step;
     V moment = -k * psi;
-    const Real limit = limit_coefficient * a * fn;
-    const Real m2 = dot(moment, moment);
-    const bool capped = m2 > limit * limit;
-    const Real m2_or_1 = capped ? m2 : 1.0;  // every SIMD lane divides by a non-zero
-    moment *= capped ? limit / std::sqrt(m2_or_1) : 1.0;
-    const bool stiff = k > 0.0;
-    const Real k_or_1 = stiff ? k : 1.0;
-    psi = select(capped, select(stiff, V(-moment / k_or_1), V(0.0 * moment)), psi);
+    bool capped = false;
     const Real dissipated =
-        stiffness_loss + (capped ? stored_before - dot(moment, w_roll) * step - 0.5 * k * dot(psi, psi) : 0.0);
+        stiffness_loss + cap_at_limit(moment, psi, k, limit_coefficient * a * fn, stored_before, w_roll, step, capped);
     return {moment, dissipated};
   }
   template <class V>

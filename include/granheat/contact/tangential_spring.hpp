@@ -34,6 +34,25 @@ template <class V>
   v *= rescale ? std::sqrt(before / after_or_1) : 1.0;
 }
 
+// The cap of a spring (displacement s, stiffness k) whose force F on j may
+// not exceed `limit` in magnitude (Coulomb for the tangential spring, the
+// rolling limit): past it, F is scaled to the limit, s is set consistent
+// with it (s = -F / k, no energy created) and the spring's energy balance
+// over the step, stored before - F . rate step - stored after, is
+// dissipated. Returns that dissipation (0 below the limit); branch-free.
+template <class V>
+[[gnu::always_inline]] inline Real cap_at_limit(V& force, V& s, Real k, Real limit, Real stored_before, const V& rate,
+                                                Real step, bool& capped) {
+  const Real f2 = dot(force, force);
+  capped = f2 > limit * limit;
+  const Real f2_or_1 = capped ? f2 : 1.0;  // every SIMD lane divides by a non-zero
+  force *= capped ? limit / std::sqrt(f2_or_1) : 1.0;
+  const bool stiff = k > 0.0;
+  const Real k_or_1 = stiff ? k : 1.0;
+  s = select(capped, select(stiff, V(-force / k_or_1), V(0.0 * force)), s);
+  return capped ? stored_before - dot(force, rate) * step - 0.5 * k * dot(s, s) : 0.0;
+}
+
 struct TangentialSpring {
   Real youngs_modulus = 1.0;
   Real friction = 0.4;
@@ -61,19 +80,9 @@ struct TangentialSpring {
     disp += vt * step;
     V force = -kt * disp;
     if (damping_ratio > 0.0) force -= 2.0 * damping_ratio * std::sqrt(m_ij * kt) * vt;
-    const Real limit = friction * fn;
-    const Real f2 = dot(force, force);
-    const bool sliding = f2 > limit * limit;
-    // Coulomb: the force capped at mu Fn, the spring consistent with it (no
-    // energy created), the spring's energy balance dissipated.
-    const Real f2_or_1 = sliding ? f2 : 1.0;  // every SIMD lane divides by a non-zero
-    force *= sliding ? limit / std::sqrt(f2_or_1) : 1.0;
-    const bool stiff = kt > 0.0;
-    const Real kt_or_1 = stiff ? kt : 1.0;
-    const V capped = select(stiff, V(-force / kt_or_1), V(0.0 * force));
-    disp = select(sliding, capped, disp);
+    bool sliding = false;
     const Real dissipated =
-        stiffness_loss + (sliding ? stored_before - dot(force, vt) * step - 0.5 * kt * dot(disp, disp) : 0.0);
+        stiffness_loss + cap_at_limit(force, disp, kt, friction * fn, stored_before, vt, step, sliding);
     return {force, dissipated, sliding};
   }
   // Same stiffness before and after (a contact of constant size).
