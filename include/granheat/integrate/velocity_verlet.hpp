@@ -39,6 +39,7 @@ inline void drift(Particles& p, const LeesEdwardsCell& cell, Real dt, int thread
 // (about the origin), the velocities untouched (they are peculiar to the
 // dilation, see LeesEdwardsCell::relative_velocity_offset).
 inline void dilate(Particles& p, LeesEdwardsCell& cell, const Vec3& new_lengths, int threads = 1) {
+  if (new_lengths == cell.lengths()) return;  // exactly what the scaling by 1 would do (constant volume)
   const Vec3 f = new_lengths.cwiseQuotient(cell.lengths());
   const Real offset = cell.shear_offset() * f.x();  // the offset is an x position too
   cell.set_lengths(new_lengths);
