@@ -52,6 +52,13 @@ else()
   list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
     ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp)
 endif()
+# clang reports an `omp simd` loop it did not vectorize as a warning (an
+# error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  foreach(kernel generic avx2 avx512)
+    set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-pass-failed)
+  endforeach()
+endif()
 add_library(granheat_core STATIC ${GRANHEAT_SOURCES})
 target_compile_definitions(granheat_core PRIVATE GRANHEAT_SIMD_X86=$<BOOL:${GRANHEAT_SIMD_X86}>)
 target_include_directories(granheat_core PUBLIC ${PROJECT_SOURCE_DIR}/include)

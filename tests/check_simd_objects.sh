@@ -14,7 +14,10 @@ for obj in "$@"; do
     *) continue ;;
   esac
   checked=$((checked + 1))
-  bad=$(nm -C --defined-only "$obj" | awk '$2 !~ /^[trdbn]$/' | grep -v 'granheat::detail::simd_avx[0-9]*::kernel_table()$')
+  # (typeinfo objects, which UBSan's function check emits, are data: the same
+  # bytes whatever the instruction set.)
+  bad=$(nm -C --defined-only "$obj" | awk '$2 !~ /^[trdbn]$/' | grep -v 'granheat::detail::simd_avx[0-9]*::kernel_table()$' |
+    grep -v ' typeinfo \(name \)\{0,1\}for ')
   if [ -n "$bad" ]; then
     echo "$obj defines shared symbols:" >&2
     echo "$bad" >&2

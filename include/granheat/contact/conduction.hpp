@@ -7,7 +7,7 @@
 
 namespace granheat::contact {
 
-inline Real conductance(Real a, Real ks_i, Real ks_j) {
+[[gnu::always_inline]] inline Real conductance(Real a, Real ks_i, Real ks_j) {
   if (ks_i == ks_j) return 2.0 * a * ks_i;  // the common case, without a division
   return 4.0 * a * ks_i * ks_j / (ks_i + ks_j);
 }

@@ -12,30 +12,36 @@
 namespace granheat::contact {
 
 // Pair diameter d_ij = 2 d_i d_j / (d_i + d_j) (PHYSICS.md notation).
-inline Real pair_diameter(Real di, Real dj) { return 2.0 * di * dj / (di + dj); }
+[[gnu::always_inline]] inline Real pair_diameter(Real di, Real dj) { return 2.0 * di * dj / (di + dj); }
 
 // Reduced mass m_ij = m_i m_j / (m_i + m_j).
-inline Real reduced_mass(Real mi, Real mj) { return mi * mj / (mi + mj); }
+[[gnu::always_inline]] inline Real reduced_mass(Real mi, Real mj) { return mi * mj / (mi + mj); }
 
-inline Real contact_radius(Real pair_diameter, Real overlap) { return std::sqrt(pair_diameter * overlap); }
+[[gnu::always_inline]] inline Real contact_radius(Real pair_diameter, Real overlap) {
+  return std::sqrt(pair_diameter * overlap);
+}
 
 struct HertzNormal {
   Real youngs_modulus = 1.0;
   Real damping_ratio = 0.0;  // zeta
 
-  [[nodiscard]] Real elastic_force(Real a, Real overlap) const { return youngs_modulus * a * overlap; }  // eq. 2
-  [[nodiscard]] Real stiffness(Real a) const { return 1.5 * youngs_modulus * a; }
-  [[nodiscard]] Real damping_coefficient(Real m_ij, Real a) const {
+  [[nodiscard]] [[gnu::always_inline]] Real elastic_force(Real a, Real overlap) const {
+    return youngs_modulus * a * overlap;
+  }  // eq. 2
+  [[nodiscard]] [[gnu::always_inline]] Real stiffness(Real a) const { return 1.5 * youngs_modulus * a; }
+  [[nodiscard]] [[gnu::always_inline]] Real damping_coefficient(Real m_ij, Real a) const {
     return 2.0 * damping_ratio * std::sqrt(m_ij * stiffness(a));
   }
   // Total normal force on j along n for normal relative velocity vn (> 0
   // separating), clamped at zero: no attraction (PHYSICS.md 1).
-  [[nodiscard]] Real force(Real a, Real overlap, Real m_ij, Real vn) const {
+  [[nodiscard]] [[gnu::always_inline]] Real force(Real a, Real overlap, Real m_ij, Real vn) const {
     const Real f = elastic_force(a, overlap) - damping_coefficient(m_ij, a) * vn;
     return f > 0.0 ? f : 0.0;
   }
   // Elastic energy stored: integral of E sqrt(d_ij) dn^3/2 = (2/5) Fn dn.
-  [[nodiscard]] Real elastic_energy(Real a, Real overlap) const { return 0.4 * elastic_force(a, overlap) * overlap; }
+  [[nodiscard]] [[gnu::always_inline]] Real elastic_energy(Real a, Real overlap) const {
+    return 0.4 * elastic_force(a, overlap) * overlap;
+  }
 };
 
 }  // namespace granheat::contact

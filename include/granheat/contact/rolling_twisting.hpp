@@ -16,7 +16,9 @@
 
 namespace granheat::contact {
 
-inline Real rotational_stiffness(Real youngs_modulus, Real a) { return youngs_modulus * a * a * a / 8.0; }
+[[gnu::always_inline]] inline Real rotational_stiffness(Real youngs_modulus, Real a) {
+  return youngs_modulus * a * a * a / 8.0;
+}
 
 struct RollingResistance {
   Real youngs_modulus = 1.0;

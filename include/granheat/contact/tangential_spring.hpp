@@ -91,7 +91,7 @@ struct TangentialSpring {
     return update(disp, n, vt, a, fn, m_ij, step, a);
   }
   template <class V>
-  [[nodiscard]] Real elastic_energy(const V& disp, Real a) const {
+  [[nodiscard]] [[gnu::always_inline]] Real elastic_energy(const V& disp, Real a) const {
     return 0.5 * youngs_modulus * a * dot(disp, disp);
   }
 };
