@@ -16,6 +16,12 @@ namespace granheat::detail::GRANHEAT_SIMD_NAMESPACE {
 
 namespace {
 
+[[gnu::always_inline]] inline void store(Real* x, Real* y, Real* z, std::size_t k, const LaneVec3& v) {
+  x[k] = v.x;
+  y[k] = v.y;
+  z[k] = v.z;
+}
+
 template <bool Rolling, bool Twisting, bool Conductance, bool Energy>
 void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBlock& b) {
   const ContactModel model = model_in;  // a local copy: the stores into b cannot alias it
@@ -68,9 +74,7 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
         torque_i -= roll.moment;
         dissipated += roll.dissipated;
         if constexpr (Energy) elastic += 0.5 * kr * dot(psi, psi);
-        b.rox[k] = psi.x;
-        b.roy[k] = psi.y;
-        b.roz[k] = psi.z;
+        store(b.rox, b.roy, b.roz, k, psi);
       }
       if constexpr (Twisting) {
         Real psi = b.twist[k];
@@ -84,28 +88,16 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
     }
     const LaneVec3 f = fn * n + tang.force;  // on j from i
 
-    b.tx[k] = disp.x;
-    b.ty[k] = disp.y;
-    b.tz[k] = disp.z;
-    b.nx[k] = n.x;
-    b.ny[k] = n.y;
-    b.nz[k] = n.z;
+    store(b.tx, b.ty, b.tz, k, disp);
+    store(b.nx, b.ny, b.nz, k, n);
     b.dist[k] = dist;
     b.overlap[k] = overlap;
     b.a[k] = a;
     b.fn[k] = fn;
-    b.fx[k] = f.x;
-    b.fy[k] = f.y;
-    b.fz[k] = f.z;
-    b.ftx[k] = tang.force.x;
-    b.fty[k] = tang.force.y;
-    b.ftz[k] = tang.force.z;
-    b.tix[k] = torque_i.x;
-    b.tiy[k] = torque_i.y;
-    b.tiz[k] = torque_i.z;
-    b.tjx[k] = torque_j.x;
-    b.tjy[k] = torque_j.y;
-    b.tjz[k] = torque_j.z;
+    store(b.fx, b.fy, b.fz, k, f);
+    store(b.ftx, b.fty, b.ftz, k, tang.force);
+    store(b.tix, b.tiy, b.tiz, k, torque_i);
+    store(b.tjx, b.tjy, b.tjz, k, torque_j);
     b.dissipated[k] = dissipated;
     if constexpr (Conductance)  // eq. 4
       b.conductance[k] = uniform_ks >= 0.0 ? contact::conductance(a, uniform_ks, uniform_ks)

@@ -42,8 +42,6 @@ struct LaneVec3 {  // trivial (no initialisers): no memset in the SIMD loop
 [[gnu::always_inline]] inline LaneVec3 select(bool c, const LaneVec3& a, const LaneVec3& b) {
   return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z};
 }
-[[gnu::always_inline]] inline LaneVec3 lane(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-[[gnu::always_inline]] inline Vec3 eigen(const LaneVec3& v) { return {v.x, v.y, v.z}; }
 
 // The same free functions for Eigen's Vec3.
 [[gnu::always_inline]] inline Real dot(const Vec3& a, const Vec3& b) { return a.dot(b); }

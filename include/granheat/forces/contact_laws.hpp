@@ -21,22 +21,6 @@
 
 namespace granheat {
 
-struct ContactPassTotals {
-  Real virial_yy = 0.0;     // sum_c F_y r_y (V sigma_yy of the contacts)
-  Real virial_xy = 0.0;     // sum_c F_x r_y (V sigma_xy of the contacts)
-  Real dissipated = 0.0;    // energy dissipated at all contacts in this step
-  Real virial_trace = 0.0;  // sum_c F . r_c (3 V p of the contacts)
-  Index contacts = 0;
-  ContactPassTotals& operator+=(const ContactPassTotals& o) {
-    virial_yy += o.virial_yy;
-    virial_xy += o.virial_xy;
-    dissipated += o.dissipated;
-    virial_trace += o.virial_trace;
-    contacts += o.contacts;
-    return *this;
-  }
-};
-
 namespace detail {
 
 inline constexpr std::size_t kContactBlock = 64;  // at most 256 (places are bytes)

@@ -42,6 +42,22 @@ struct NoObserver {
   void operator()(const ContactRecord&) const {}
 };
 
+struct ContactPassTotals {
+  Real virial_yy = 0.0;     // sum_c F_y r_y (V sigma_yy of the contacts)
+  Real virial_xy = 0.0;     // sum_c F_x r_y (V sigma_xy of the contacts)
+  Real dissipated = 0.0;    // energy dissipated at all contacts in this step
+  Real virial_trace = 0.0;  // sum_c F . r_c (3 V p of the contacts)
+  Index contacts = 0;
+  ContactPassTotals& operator+=(const ContactPassTotals& o) {
+    virial_yy += o.virial_yy;
+    virial_xy += o.virial_xy;
+    dissipated += o.dissipated;
+    virial_trace += o.virial_trace;
+    contacts += o.contacts;
+    return *this;
+  }
+};
+
 // Fused conduction (PHYSICS.md 4-5): with the forces, the pass accumulates
 // every grain's conductive heat inflow for the current theta,
 //   flow[f N + i] += H_c (G_f . r_c + theta_j - theta_i), and -= for j,
