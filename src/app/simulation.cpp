@@ -184,16 +184,18 @@ void Simulation::advance_thermal(Real dt) {
     thermal_.ambient_temperature =
         config_.thermal.ambient_temperature +
         h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ / h.ambient_cycle_period);
-  parallel_for(particles_.size(), threads_, [&](std::size_t i) {
-    peculiar_velocity_[i] = particles_.velocity[i];
-    peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
-  });
   // Fused: one Euler step with the inflows of the last pass, unless the step
-  // needs sub-cycling; otherwise the integrator over the network.
-  if (!(fused_flows_ &&
-        explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_, particles_.position,
-                                                 peculiar_velocity_, dt, threads_)))
+  // needs sub-cycling; otherwise the integrator over the network, with the
+  // peculiar velocities v'_i (the fused step forms them on the fly).
+  const MeanFlowMotion motion{particles_.velocity.data(), cell_.shear_rate(), 0.5 * cell_.lengths().y()};
+  if (!(fused_flows_ && explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_,
+                                                                 particles_.position, motion, dt, threads_))) {
+    parallel_for(particles_.size(), threads_, [&](std::size_t i) {
+      peculiar_velocity_[i] = particles_.velocity[i];
+      peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
+    });
     thermal_integrator_->advance(thermal_, thermal_network(), particles_.position, peculiar_velocity_, dt);
+  }
   fused_flows_ = false;
   if (!reference_diameter_.empty()) {
     // Thermal expansion of field 0's temperature, mass kept (the density follows).

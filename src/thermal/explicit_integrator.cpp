@@ -56,35 +56,60 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
 
 bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& inflow,
                                                    const std::vector<Real>& conductance_sum, const std::vector<Vec3>& x,
-                                                   const std::vector<Vec3>& advection, Real dt, int threads) {
-  const std::size_t n = s.grains;
-  // Gershgorin bound min C_i / (sum_c H_c + h_i), as explicit_stable_step.
-  auto bound = [&](std::size_t i) {
-    const Real sum_h = s.ambient_conductance[i] + conductance_sum[i];
-    return !s.fixed[i] && sum_h > 0.0 ? s.capacity[i] / sum_h : std::numeric_limits<Real>::infinity();
+                                                   const MeanFlowMotion& motion, Real dt, int threads) {
+  // One branch-free pass over the grains computes the new theta into scratch
+  // and the Gershgorin bound min C_i / (sum_c H_c + h_i) (as
+  // explicit_stable_step); the new values replace theta only when the step
+  // is stable. The rates are those of conduction_rates + add_advection
+  // (h_i = 0 adds nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
+  const std::size_t n = s.grains, fields = s.fields();
+  rate_.resize(s.theta.size());
+  const Real* flow_sum = inflow.data();
+  const Real* h_sum = conductance_sum.data();
+  const Real* capacity = s.capacity.data();
+  const Real* source = s.source.data();
+  const Real* ambient = s.ambient_conductance.data();
+  const char* fixed = s.fixed.data();
+  const Vec3* v = motion.velocity;
+  const Real t_ambient = s.ambient_temperature, shear_rate = motion.shear_rate, mid = motion.mid_height;
+  constexpr Real kNone = std::numeric_limits<Real>::infinity();
+  auto update = [&](std::size_t lo, std::size_t hi) {
+    Real stable = kNone;
+#pragma omp simd reduction(min : stable)
+    for (std::size_t i = lo; i < hi; ++i) {
+      const Real sum_h = ambient[i] + h_sum[i];
+      const Real bound = fixed[i] == 0 && sum_h > 0.0 ? capacity[i] / sum_h : kNone;
+      stable = std::min(stable, bound);
+    }
+    for (std::size_t f = 0; f < fields; ++f) {
+      const Vec3 g = s.gradient[f];
+      const Real* th = s.field(f);
+      const Real* flow = flow_sum + f * n;
+      Real* next = rate_.data() + f * n;
+#pragma omp simd
+      for (std::size_t i = lo; i < hi; ++i) {
+        const Vec3& xi = x[i];
+        Real rate = flow[i] + source[i];
+        rate += ambient[i] * (t_ambient - g.dot(xi) - th[i]);
+        rate /= capacity[i];
+        const Real vx = v[i].x() - shear_rate * (xi.y() - mid);
+        rate -= g.x() * vx + g.y() * v[i].y() + g.z() * v[i].z();
+        next[i] = fixed[i] != 0 ? th[i] : th[i] + dt * rate;
+      }
+    }
+    return stable;
   };
-  Real stable = std::numeric_limits<Real>::infinity();
+  Real stable = kNone;
   if (threads > 1) {
-#pragma omp parallel for schedule(static) reduction(min : stable) num_threads(threads)
-    for (std::size_t i = 0; i < n; ++i) stable = std::min(stable, bound(i));
+    const auto chunks = static_cast<std::size_t>(threads);
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : stable)
+    for (std::size_t k = 0; k < chunks; ++k)
+      stable = std::min(stable, update(chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1)));
   } else {
-    for (std::size_t i = 0; i < n; ++i) stable = std::min(stable, bound(i));
+    stable = update(0, n);
   }
   if (substeps(stable, dt) != 1) return false;
-  // The rates of conduction_rates + add_advection, then one Euler step.
-  parallel_for(n, threads, [&](std::size_t i) {
-    if (s.fixed[i]) return;
-    for (std::size_t f = 0; f < s.fields(); ++f) {
-      const Vec3& g = s.gradient[f];
-      Real* th = s.field(f);
-      Real rate = inflow[f * n + i] + s.source[i];
-      if (s.ambient_conductance[i] > 0.0)
-        rate += s.ambient_conductance[i] * (s.ambient_temperature - g.dot(x[i]) - th[i]);
-      rate /= s.capacity[i];
-      if (!advection.empty()) rate -= g.dot(advection[i]);
-      th[i] += dt * rate;
-    }
-  });
+  s.theta.swap(rate_);
   record(1, stable);
   return true;
 }

@@ -52,6 +52,15 @@ class ThermalIntegrator {
 std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& config);
 
 // The building blocks, also usable directly (tests).
+// The grains' lab-frame velocities and the mean shear flow they are taken
+// relative to for the advection term: v'_i = v_i - gamma_dot (y_i - mid) e_x
+// (LeesEdwardsCell::streaming_velocity).
+struct MeanFlowMotion {
+  const Vec3* velocity = nullptr;
+  Real shear_rate = 0.0;
+  Real mid_height = 0.0;  // Ly / 2
+};
+
 class ExplicitThermalIntegrator final : public ThermalIntegrator {
  public:
   explicit ExplicitThermalIntegrator(long fixed_substeps = 0) : fixed_substeps_(fixed_substeps) {}
@@ -65,7 +74,7 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   // advance() with the network. On `threads` OpenMP threads (the same
   // result for any count: a minimum and independent updates per grain).
   bool advance_with_flows(ThermalState& s, const std::vector<Real>& inflow, const std::vector<Real>& conductance_sum,
-                          const std::vector<Vec3>& x, const std::vector<Vec3>& advection, Real dt, int threads = 1);
+                          const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt, int threads = 1);
 
  private:
   // Sub-steps for dt at the stability bound `stable` (throws for a fixed
