@@ -53,10 +53,11 @@ else()
     ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp)
 endif()
 # clang reports an `omp simd` loop it did not vectorize as a warning (an
-# error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does.
+# error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does
+# (the contact laws, the fused thermal step).
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  foreach(kernel generic avx2 avx512)
-    set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-pass-failed)
+  foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512 thermal/explicit_integrator)
+    set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-pass-failed)
   endforeach()
 endif()
 add_library(granheat_core STATIC ${GRANHEAT_SOURCES})

@@ -98,10 +98,9 @@ TEST(ThreadedContactPass, EqualsTheSerialPassOnEveryThreadCount) {
     ThreadedPassRequest request;
     request.threads = threads;
     request.conduction = {th.theta.data(), th.gradient.data(), th.fields(), th.grains};
-    std::vector<Real> inflow, sum_h, deposit(n, 0.0);
+    std::vector<Real> heat_sums, deposit(n, 0.0);
     ThermalNetwork net;
-    request.inflow = &inflow;
-    request.conductance_sum = &sum_h;
+    request.heat_sums = &heat_sums;
     request.network = &net;
     request.heat_deposit = &deposit;
     const ContactPassTotals totals = pass.run(p, sim.cell(), table, sim.model(), dt, request);
@@ -125,10 +124,14 @@ TEST(ThreadedContactPass, EqualsTheSerialPassOnEveryThreadCount) {
     for (std::size_t i = 0; i < n; ++i) h_scale = std::max(h_scale, ref_sum_h[i]);
     for (std::size_t k = 0; k < rates.size(); ++k) q_scale = std::max(q_scale, std::abs(rates[k] * th.capacity[k % n]));
     ASSERT_GT(q_scale, 0.0);
-    for (std::size_t k = 0; k < rates.size(); ++k)
-      ASSERT_NEAR(inflow[k], rates[k] * th.capacity[k % n], 1e-12 * q_scale) << "entry " << k;
+    const std::size_t fields = th.fields(), stride = heat_sums_stride(fields);
+    ASSERT_EQ(heat_sums.size(), stride * n);
+    for (std::size_t k = 0; k < rates.size(); ++k) {
+      const std::size_t f = k / n, i = k % n;  // rates are field-major
+      ASSERT_NEAR(heat_sums[i * stride + f], rates[k] * th.capacity[i], 1e-12 * q_scale) << "entry " << k;
+    }
     for (std::size_t i = 0; i < n; ++i) {
-      ASSERT_NEAR(sum_h[i], ref_sum_h[i], 1e-12 * h_scale) << "grain " << i;
+      ASSERT_NEAR(heat_sums[i * stride + fields], ref_sum_h[i], 1e-12 * h_scale) << "grain " << i;
       ASSERT_NEAR(deposit[i], ref_deposit[i], 1e-12 * std::abs(ref_totals.dissipated) + 1e-300) << "grain " << i;
     }
   }

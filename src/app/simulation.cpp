@@ -188,8 +188,8 @@ void Simulation::advance_thermal(Real dt) {
   // needs sub-cycling; otherwise the integrator over the network, with the
   // peculiar velocities v'_i (the fused step forms them on the fly).
   const MeanFlowMotion motion{particles_.velocity.data(), cell_.shear_rate(), 0.5 * cell_.lengths().y()};
-  if (!(fused_flows_ && explicit_integrator_->advance_with_flows(thermal_, heat_inflow_, conductance_sum_,
-                                                                 particles_.position, motion, dt, threads_))) {
+  if (!(fused_flows_ &&
+        explicit_integrator_->advance_with_flows(thermal_, heat_sums_, particles_.position, motion, dt, threads_))) {
     parallel_for(particles_.size(), threads_, [&](std::size_t i) {
       peculiar_velocity_[i] = particles_.velocity[i];
       peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());

@@ -3,6 +3,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <string>
+
+#include "granheat/core/error.hpp"
 
 namespace granheat {
 
@@ -57,6 +60,10 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
   const int threads = std::max(1, request.threads);
   const ConductionInPass& heat = request.conduction;
   const bool conduct = heat.fields > 0;
+  if (heat.fields > detail::kMaxFusedFields)
+    throw Error("fused conduction of " + std::to_string(heat.fields) + " temperature fields (at most " +
+                std::to_string(detail::kMaxFusedFields) + ")");
+  const std::size_t stride = heat_sums_stride(heat.fields);
   if (request.network) request.network->clear();
   if (scratch_.size() != static_cast<std::size_t>(threads)) scratch_.resize(static_cast<std::size_t>(threads));
 
@@ -71,12 +78,8 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
     if (t == 0) {  // (the others do not touch these arrays before the barrier)
       std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
       std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
-      if (conduct) {
-        request.inflow->assign(heat.fields * n, 0.0);
-        request.conductance_sum->assign(n, 0.0);
-      }
-      out = {p.force.data(), p.torque.data(), conduct ? request.inflow->data() : nullptr,
-             conduct ? request.conductance_sum->data() : nullptr};
+      if (conduct) request.heat_sums->assign(stride * n, 0.0);
+      out = {p.force.data(), p.torque.data(), conduct ? request.heat_sums->data() : nullptr};
       observe = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};
     } else {
       // The pairs are sorted by i < j: this chunk touches no grain below its
@@ -89,20 +92,15 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
       std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(low), s.force.end(), Vec3::Zero());
       std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(low), s.torque.end(), Vec3::Zero());
       if (conduct) {
-        s.inflow.resize(heat.fields * n);
-        s.conductance_sum.resize(n);
-        for (std::size_t f = 0; f < heat.fields; ++f)
-          std::fill(s.inflow.begin() + static_cast<std::ptrdiff_t>(f * n + low),
-                    s.inflow.begin() + static_cast<std::ptrdiff_t>((f + 1) * n), 0.0);
-        std::fill(s.conductance_sum.begin() + static_cast<std::ptrdiff_t>(low), s.conductance_sum.end(), 0.0);
+        s.heat_sums.resize(stride * n);
+        std::fill(s.heat_sums.begin() + static_cast<std::ptrdiff_t>(stride * low), s.heat_sums.end(), 0.0);
       }
       if (request.heat_deposit) {
         s.deposit.resize(n);
         std::fill(s.deposit.begin() + static_cast<std::ptrdiff_t>(low), s.deposit.end(), 0.0);
       }
       s.network.clear();
-      out = {s.force.data(), s.torque.data(), conduct ? s.inflow.data() : nullptr,
-             conduct ? s.conductance_sum.data() : nullptr};
+      out = {s.force.data(), s.torque.data(), conduct ? s.heat_sums.data() : nullptr};
       observe = {request.network ? &s.network : nullptr, request.heat_deposit ? s.deposit.data() : nullptr};
     }
     const auto [begin, end] = chunk(t);
@@ -129,10 +127,8 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
         if (i < s.low) continue;  // untouched by chunk k
         p.force[i] += s.force[i];
         p.torque[i] += s.torque[i];
-        if (conduct) {
-          (*request.conductance_sum)[i] += s.conductance_sum[i];
-          for (std::size_t f = 0; f < heat.fields; ++f) (*request.inflow)[f * n + i] += s.inflow[f * n + i];
-        }
+        if (conduct)
+          for (std::size_t c = stride * i; c < stride * (i + 1); ++c) (*request.heat_sums)[c] += s.heat_sums[c];
         if (request.heat_deposit) (*request.heat_deposit)[i] += s.deposit[i];
       }
     }

@@ -54,59 +54,92 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
   record(n, stable);
 }
 
-bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& inflow,
-                                                   const std::vector<Real>& conductance_sum, const std::vector<Vec3>& x,
-                                                   const MeanFlowMotion& motion, Real dt, int threads) {
+namespace {
+
+// What one fused explicit step reads and writes, as plain arrays.
+struct FusedStep {
+  const Real* sums;  // HeatSums layout: [i * stride + f] inflow of field f, [i * stride + fields] sum_c H_c
+  std::size_t stride, fields, grains;
+  const Real *capacity, *source, *ambient;
+  const char* fixed;
+  const Real* x;         // positions, x y z per grain
+  const Real* v;         // lab-frame velocities, x y z per grain
+  const Real* gradient;  // G_f, x y z per field
+  const Real* theta;     // field-major
+  Real* next;            // the new theta, field-major
+  Real t_ambient, shear_rate, mid_height, dt;
+};
+
+// Grains [lo, hi): the new theta into s.next, and the smallest Gershgorin
+// bound. (Limited by memory traffic, not arithmetic: AVX-512 clones of it
+// measured no faster.)
+Real fused_step_range(const FusedStep& s, std::size_t lo, std::size_t hi) {
+  constexpr Real kNone = std::numeric_limits<Real>::infinity();
+  const std::size_t stride = s.stride, fields = s.fields;
+  Real stable = kNone;
+#pragma omp simd reduction(min : stable)
+  for (std::size_t i = lo; i < hi; ++i) {
+    const Real sum_h = s.ambient[i] + s.sums[i * stride + fields];
+    const Real bound = s.fixed[i] == 0 && sum_h > 0.0 ? s.capacity[i] / sum_h : kNone;
+    stable = stable < bound ? stable : bound;
+  }
+  for (std::size_t f = 0; f < fields; ++f) {
+    const Real gx = s.gradient[3 * f], gy = s.gradient[3 * f + 1], gz = s.gradient[3 * f + 2];
+    const Real* th = s.theta + f * s.grains;
+    Real* next = s.next + f * s.grains;
+#pragma omp simd
+    for (std::size_t i = lo; i < hi; ++i) {
+      const Real* xi = s.x + 3 * i;
+      const Real* vi = s.v + 3 * i;
+      Real rate = s.sums[i * stride + f] + s.source[i];
+      rate += s.ambient[i] * (s.t_ambient - (gx * xi[0] + gy * xi[1] + gz * xi[2]) - th[i]);
+      rate /= s.capacity[i];
+      const Real vx = vi[0] - s.shear_rate * (xi[1] - s.mid_height);  // v'_x
+      rate -= gx * vx + gy * vi[1] + gz * vi[2];
+      next[i] = s.fixed[i] != 0 ? th[i] : th[i] + s.dt * rate;
+    }
+  }
+  return stable;
+}
+
+}  // namespace
+
+bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& heat_sums,
+                                                   const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt,
+                                                   int threads) {
   // One branch-free pass over the grains computes the new theta into scratch
   // and the Gershgorin bound min C_i / (sum_c H_c + h_i) (as
   // explicit_stable_step); the new values replace theta only when the step
   // is stable. The rates are those of conduction_rates + add_advection
   // (h_i = 0 adds nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
-  const std::size_t n = s.grains, fields = s.fields();
+  const std::size_t n = s.grains;
   rate_.resize(s.theta.size());
-  const Real* flow_sum = inflow.data();
-  const Real* h_sum = conductance_sum.data();
-  const Real* capacity = s.capacity.data();
-  const Real* source = s.source.data();
-  const Real* ambient = s.ambient_conductance.data();
-  const char* fixed = s.fixed.data();
-  const Vec3* v = motion.velocity;
-  const Real t_ambient = s.ambient_temperature, shear_rate = motion.shear_rate, mid = motion.mid_height;
-  constexpr Real kNone = std::numeric_limits<Real>::infinity();
-  auto update = [&](std::size_t lo, std::size_t hi) {
-    Real stable = kNone;
-#pragma omp simd reduction(min : stable)
-    for (std::size_t i = lo; i < hi; ++i) {
-      const Real sum_h = ambient[i] + h_sum[i];
-      const Real bound = fixed[i] == 0 && sum_h > 0.0 ? capacity[i] / sum_h : kNone;
-      stable = std::min(stable, bound);
-    }
-    for (std::size_t f = 0; f < fields; ++f) {
-      const Vec3 g = s.gradient[f];
-      const Real* th = s.field(f);
-      const Real* flow = flow_sum + f * n;
-      Real* next = rate_.data() + f * n;
-#pragma omp simd
-      for (std::size_t i = lo; i < hi; ++i) {
-        const Vec3& xi = x[i];
-        Real rate = flow[i] + source[i];
-        rate += ambient[i] * (t_ambient - g.dot(xi) - th[i]);
-        rate /= capacity[i];
-        const Real vx = v[i].x() - shear_rate * (xi.y() - mid);
-        rate -= g.x() * vx + g.y() * v[i].y() + g.z() * v[i].z();
-        next[i] = fixed[i] != 0 ? th[i] : th[i] + dt * rate;
-      }
-    }
-    return stable;
-  };
-  Real stable = kNone;
+  static_assert(sizeof(Vec3) == 3 * sizeof(Real));
+  const FusedStep step{heat_sums.data(),
+                       heat_sums_stride(s.fields()),
+                       s.fields(),
+                       n,
+                       s.capacity.data(),
+                       s.source.data(),
+                       s.ambient_conductance.data(),
+                       s.fixed.data(),
+                       x.data()->data(),
+                       motion.velocity->data(),
+                       s.gradient.data()->data(),
+                       s.theta.data(),
+                       rate_.data(),
+                       s.ambient_temperature,
+                       motion.shear_rate,
+                       motion.mid_height,
+                       dt};
+  Real stable = std::numeric_limits<Real>::infinity();
   if (threads > 1) {
     const auto chunks = static_cast<std::size_t>(threads);
 #pragma omp parallel for schedule(static) num_threads(threads) reduction(min : stable)
     for (std::size_t k = 0; k < chunks; ++k)
-      stable = std::min(stable, update(chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1)));
+      stable = std::min(stable, fused_step_range(step, chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1)));
   } else {
-    stable = update(0, n);
+    stable = fused_step_range(step, 0, n);
   }
   if (substeps(stable, dt) != 1) return false;
   s.theta.swap(rate_);

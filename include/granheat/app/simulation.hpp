@@ -164,8 +164,7 @@ class Simulation {
   ThreadedContactPass pass_;
   int threads_ = 1;
   bool fused_flows_ = false;              // the last pass accumulated heat_inflow_ for the thermal step
-  std::vector<Real> heat_inflow_;         // fused conduction: fields * grains
-  std::vector<Real> conductance_sum_;     // fused conduction: sum_c H_c per grain
+  std::vector<Real> heat_sums_;           // fused conduction: inflows and sum_c H_c (HeatSums layout)
   std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
   std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
   std::vector<Real> reference_diameter_;  // thermal expansion: diameters at the initial temperature
@@ -218,11 +217,11 @@ ContactPassTotals Simulation::step(Observer&& observe) {
       request.threads = threads_;
       // The explicit integrator's inflows come with the forces; the others
       // (and the slab sources, which need the conducting grains) use the network.
-      fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0);
+      fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&
+                     thermal_.fields() <= detail::kMaxFusedFields;
       if (fused_flows_) {
         request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains};
-        request.inflow = &heat_inflow_;
-        request.conductance_sum = &conductance_sum_;
+        request.heat_sums = &heat_sums_;
       }
       const bool record = thermal_step && !fused_flows_;
       if (record) request.network = &network_;

@@ -26,6 +26,7 @@ namespace detail {
 inline constexpr std::size_t kContactBlock = 64;  // at most 256 (places are bytes)
 inline constexpr std::size_t kWidestVector = 8;   // doubles in an AVX-512 register
 static_assert(kContactBlock % kWidestVector == 0);
+inline constexpr std::size_t kMaxFusedFields = 3;  // temperature fields of the fused conduction (one per axis)
 
 // The touching pairs of one block of the pair list, as plain arrays
 // (aligned, so that the vector loops split the same way at every call).
@@ -62,6 +63,8 @@ struct alignas(64) ContactBlock {
   Real tix[kContactBlock]{}, tiy[kContactBlock]{}, tiz[kContactBlock]{};  // torque on i
   Real tjx[kContactBlock]{}, tjy[kContactBlock]{}, tjz[kContactBlock]{};  // torque on j
   Real dissipated[kContactBlock]{}, conductance[kContactBlock]{}, elastic[kContactBlock]{};
+  // 4. fused conduction: each contact's heat into i, per field (contact_pass.hpp)
+  Real inflow[kMaxFusedFields][kContactBlock]{};
 
   // Every lane a harmless contact (grains of diameter 3 at distance 1, at
   // rest), so that the extra lanes of the first block compute finite numbers.

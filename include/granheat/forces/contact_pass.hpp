@@ -59,17 +59,23 @@ struct ContactPassTotals {
 };
 
 // Fused conduction (PHYSICS.md 4-5): with the forces, the pass accumulates
-// every grain's conductive heat inflow for the current theta,
-//   flow[f N + i] += H_c (G_f . r_c + theta_j - theta_i), and -= for j,
-// and the conductance sum sum_c H_c of each grain (the explicit
-// integrator's Gershgorin bound), so that the thermal step needs no second
-// pass over the contacts.
+// every grain's conductive heat inflow for the current theta and its
+// conductance sum sum_c H_c (the explicit integrator's Gershgorin bound), so
+// that the thermal step needs no second pass over the contacts. They share
+// one grain-major array (HeatSums), so that a contact updates one place of
+// each of its grains.
 struct ConductionInPass {
   const Real* theta = nullptr;     // field-major, fields * grains
   const Vec3* gradient = nullptr;  // G_f
-  std::size_t fields = 0;
+  std::size_t fields = 0;          // at most detail::kMaxFusedFields
   std::size_t grains = 0;
 };
+
+// Layout of the fused sums ("HeatSums"): grain i's numbers together, from
+// i * stride on, stride = fields + 1:
+//   [i * stride + f] = sum_c H_c (G_f . r_c + theta_j - theta_i) (heat into i),
+//   [i * stride + fields] = sum_c H_c.
+[[nodiscard]] inline std::size_t heat_sums_stride(std::size_t fields) { return fields + 1; }
 
 // Where one thread accumulates its per-grain sums: thread 0 straight into the
 // particles' arrays (and the caller's heat arrays), the others into scratch
@@ -78,8 +84,7 @@ struct ConductionInPass {
 struct PassSinks {
   Vec3* force = nullptr;
   Vec3* torque = nullptr;
-  Real* heat_flow = nullptr;        // fields * grains (fused conduction only)
-  Real* conductance_sum = nullptr;  // grains (fused conduction only)
+  Real* heat = nullptr;  // HeatSums layout, grains * (fields + 1) (fused conduction only)
 };
 
 namespace detail {
@@ -220,6 +225,16 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
     gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
+    if constexpr (Conduct) {
+      // Each contact's heat into i for every field (eq. 5), vectorizable.
+      for (std::size_t field = 0; field < heat.fields; ++field) {
+        const Real* th = heat.theta + field * heat.grains;
+        const Real gx = heat.gradient[field].x(), gy = heat.gradient[field].y(), gz = heat.gradient[field].z();
+        Real* q = b.inflow[field];
+        for (std::size_t k = 0; k < b.count; ++k)
+          q[k] = b.conductance[k] * ((gx * b.rx[k] + gy * b.ry[k] + gz * b.rz[k]) + th[b.j[k]] - th[b.i[k]]);
+      }
+    }
     // Stage 4, in pair order.
     for (std::size_t k = 0; k < b.count; ++k) {
       const std::size_t c = b.slot[k];
@@ -238,16 +253,15 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
       out.torque[i] += Vec3(b.tix[k], b.tiy[k], b.tiz[k]);
       out.torque[j] += Vec3(b.tjx[k], b.tjy[k], b.tjz[k]);
       if constexpr (Conduct) {
-        const Real conductance = b.conductance[k];
-        out.conductance_sum[i] += conductance;
-        out.conductance_sum[j] += conductance;
-        const Vec3 branch(b.rx[k], b.ry[k], b.rz[k]);
-        for (std::size_t field = 0; field < heat.fields; ++field) {
-          const Real* th = heat.theta + field * heat.grains;
-          const Real inflow_i = conductance * (heat.gradient[field].dot(branch) + th[j] - th[i]);  // heat into i
-          out.heat_flow[field * heat.grains + i] += inflow_i;
-          out.heat_flow[field * heat.grains + j] -= inflow_i;
+        const std::size_t fields = heat.fields, stride = heat_sums_stride(fields);
+        Real* heat_i = out.heat + static_cast<std::size_t>(i) * stride;
+        Real* heat_j = out.heat + static_cast<std::size_t>(j) * stride;
+        for (std::size_t field = 0; field < fields; ++field) {
+          heat_i[field] += b.inflow[field][k];  // heat into i
+          heat_j[field] -= b.inflow[field][k];
         }
+        heat_i[fields] += b.conductance[k];
+        heat_j[fields] += b.conductance[k];
       }
       if constexpr (kRecord) {
         const Vec3 n(b.nx[k], b.ny[k], b.nz[k]);
@@ -267,7 +281,7 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     p.force[i].setZero();
     p.torque[i].setZero();
   }
-  const PassSinks out{p.force.data(), p.torque.data(), nullptr, nullptr};
+  const PassSinks out{p.force.data(), p.torque.data(), nullptr};
   return contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{},
                                                  observe);
 }

@@ -22,11 +22,10 @@ namespace granheat {
 
 struct ThreadedPassRequest {
   int threads = 1;
-  ConductionInPass conduction;                   // conduction.fields == 0: no fused conduction
-  std::vector<Real>* inflow = nullptr;           // fields * grains, filled when conduction is on
-  std::vector<Real>* conductance_sum = nullptr;  // grains, filled when conduction is on
-  ThermalNetwork* network = nullptr;             // recorded (cleared first) when set
-  std::vector<Real>* heat_deposit = nullptr;     // += dissipated / 2 per grain of each contact, when set
+  ConductionInPass conduction;                // conduction.fields == 0: no fused conduction
+  std::vector<Real>* heat_sums = nullptr;     // HeatSums layout, filled when conduction is on
+  ThermalNetwork* network = nullptr;          // recorded (cleared first) when set
+  std::vector<Real>* heat_deposit = nullptr;  // += dissipated / 2 per grain of each contact, when set
 };
 
 class ThreadedContactPass {
@@ -39,7 +38,7 @@ class ThreadedContactPass {
  private:
   struct Scratch {
     std::vector<Vec3> force, torque;
-    std::vector<Real> inflow, conductance_sum, deposit;
+    std::vector<Real> heat_sums, deposit;
     ThermalNetwork network;
     ContactPassTotals totals;
     std::size_t low = 0;  // the smallest grain index the chunk touches (its sums are [low, n))

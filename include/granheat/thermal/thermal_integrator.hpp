@@ -68,13 +68,14 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "explicit"; }
   // One forward-Euler step with the conductive inflows and conductance sums
-  // the contact pass accumulated for the current theta (ConductionInPass):
+  // the contact pass accumulated for the current theta (ConductionInPass,
+  // HeatSums layout):
   // no pass over the network. Returns false, and changes nothing, when the
   // step needs sub-cycling (dt above the Gershgorin bound); then call
   // advance() with the network. On `threads` OpenMP threads (the same
   // result for any count: a minimum and independent updates per grain).
-  bool advance_with_flows(ThermalState& s, const std::vector<Real>& inflow, const std::vector<Real>& conductance_sum,
-                          const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt, int threads = 1);
+  bool advance_with_flows(ThermalState& s, const std::vector<Real>& heat_sums, const std::vector<Vec3>& x,
+                          const MeanFlowMotion& motion, Real dt, int threads = 1);
 
  private:
   // Sub-steps for dt at the stability bound `stable` (throws for a fixed
