@@ -120,6 +120,7 @@ TEST(BadInputs, NegativeOrZeroSizes) {
        "must be in (0, 0.5], got 0"},
       {"zero skin", "numerics.skin = 0\n", "numerics.skin", "must be in (0, 2], got 0"},
       {"negative threads", "numerics.threads = -1\n", "numerics.threads", "must be >= 0, got -1"},
+      {"negative sort interval", "numerics.sort_every = -5\n", "numerics.sort_every", "must be >= 0, got -5"},
       {"zero thermal time scale", "thermal.time_scale = 0\n", "thermal.time_scale", "must be > 0, got 0"},
       {"zero absolute tolerance", "thermal.absolute_tolerance = 0\n", "thermal.absolute_tolerance",
        "must be > 0, got 0"},

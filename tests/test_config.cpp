@@ -47,6 +47,7 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.numerics.time_step_fraction, b.numerics.time_step_fraction);
   EXPECT_EQ(a.numerics.skin, b.numerics.skin);
   EXPECT_EQ(a.numerics.threads, b.numerics.threads);
+  EXPECT_EQ(a.numerics.sort_every, b.numerics.sort_every);
   EXPECT_EQ(a.thermal.enabled, b.thermal.enabled);
   EXPECT_EQ(a.thermal.integrator, b.thermal.integrator);
   EXPECT_EQ(a.thermal.gradient, b.thermal.gradient);
@@ -100,6 +101,7 @@ relax_time = 50
 time_step_fraction = 0.02
 skin = 0.5
 threads = 4
+sort_every = 250
 
 [thermal]
 enabled = true
@@ -159,6 +161,7 @@ TEST(ConfigParse, FullConfig) {
   EXPECT_EQ(c.numerics.time_step_fraction, 0.02);
   EXPECT_EQ(c.numerics.skin, 0.5);
   EXPECT_EQ(c.numerics.threads, 4);
+  EXPECT_EQ(c.numerics.sort_every, 250);
   EXPECT_TRUE(c.thermal.enabled);
   EXPECT_EQ(c.thermal.integrator, "cvode");
   EXPECT_EQ(c.thermal.gradient, (std::array<double, 3>{0, 1, 0}));
@@ -211,7 +214,7 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
     const bool unset_optional = name == "normal_stress" || name == "shear_rate";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 62u);
+  EXPECT_EQ(config_keys().size(), 63u);
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {

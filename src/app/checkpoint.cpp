@@ -120,6 +120,7 @@ void Simulation::save_state(io::Hdf5File& f, const std::string& g) const {
   f.set_attribute(g, "time", time_);
   f.set_attribute(g, "strain", strain_);
   f.set_attribute(g, "steps", static_cast<std::int64_t>(steps_));
+  f.set_attribute(g, "last_sort_step", static_cast<std::int64_t>(last_sort_step_));
   f.set_attribute(g, "total_shear_displacement", total_shear_displacement_);
   f.set_attribute(g, "compression_rate", compression_rate_);
   f.set_attribute(g, "last_sigma_yy", last_sigma_yy_);
@@ -170,6 +171,9 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   time_ = f.read_attribute_double(g, "time");
   strain_ = f.read_attribute_double(g, "strain");
   steps_ = static_cast<long>(f.read_attribute_int(g, "steps"));
+  // (checkpoints from before the re-sorting: count from the restored step)
+  last_sort_step_ =
+      f.has_attribute(g, "last_sort_step") ? static_cast<long>(f.read_attribute_int(g, "last_sort_step")) : steps_;
   total_shear_displacement_ = f.read_attribute_double(g, "total_shear_displacement");
   compression_rate_ = f.read_attribute_double(g, "compression_rate");
   last_sigma_yy_ = f.read_attribute_double(g, "last_sigma_yy");

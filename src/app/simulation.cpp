@@ -234,6 +234,19 @@ ThermalMeasurement Simulation::measure_thermal() const {
   return m;
 }
 
+void Simulation::sort_grains() {
+  const std::vector<std::size_t> order = particles_.spatial_order(cell_.lengths(), particles_.max_diameter());
+  std::vector<std::size_t> new_index(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
+  particles_.permute(order);
+  if (thermal_integrator_) thermal_.permute(order);
+  permute(heat_deposit_, order);
+  permute(reference_diameter_, order);
+  table_.renumber(new_index);
+  network_current_ = false;
+  last_sort_step_ = steps_;
+}
+
 void Simulation::rebuild_neighbors() {
   // Grains that grew (thermal expansion) need a longer list cutoff.
   if (particles_.max_diameter() > neighbors_.cutoff())

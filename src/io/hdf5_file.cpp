@@ -474,6 +474,13 @@ Hdf5File::~Hdf5File() {
 
 bool Hdf5File::exists(const std::string& object_path) const { return object_exists(file_, object_path); }
 
+bool Hdf5File::has_attribute(const std::string& object_path, const std::string& name) const {
+  Handle obj = open_object(file_, path_, object_path);
+  const htri_t found = H5Aexists(obj.get(), name.c_str());
+  if (found < 0) fail("cannot look up " + attribute_where(object_path, name, path_));
+  return found > 0;
+}
+
 void Hdf5File::create_group(const std::string& group_path) {
   const std::string where = "group " + in_file(group_path, path_);
   if (object_exists(file_, group_path)) {

@@ -492,17 +492,22 @@ void write_lammps_data(const std::string& path, const Particles& p, const LeesEd
   if (s > 0.5 * L.x()) s -= L.x();
   if (s != 0.0) std::fprintf(f.get(), "%.17g 0 0 xy xz yz\n", s);
   std::fprintf(f.get(), "\nAtoms # sphere\n\n");
+  // LAMMPS atom ids: granheat id + 1 (the grain's identity, whatever its index).
+  auto atom_id = [&](std::size_t i) {
+    return static_cast<long long>(i < p.id.size() ? static_cast<long long>(p.id[i]) : static_cast<long long>(i)) + 1;
+  };
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Real d = p.diameter[i];
     const Real density = p.mass[i] / (std::numbers::pi * d * d * d / 6.0);
     const Vec3& x = p.position[i];
-    std::fprintf(f.get(), "%zu 1 %.17g %.17g %.17g %.17g %.17g 0 0 0\n", i + 1, d, density, x.x(), x.y(), x.z());
+    std::fprintf(f.get(), "%lld 1 %.17g %.17g %.17g %.17g %.17g 0 0 0\n", atom_id(i), d, density, x.x(), x.y(), x.z());
   }
   std::fprintf(f.get(), "\nVelocities\n\n");
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& v = p.velocity[i];
     const Vec3& w = p.angular_velocity[i];
-    std::fprintf(f.get(), "%zu %.17g %.17g %.17g %.17g %.17g %.17g\n", i + 1, v.x(), v.y(), v.z(), w.x(), w.y(), w.z());
+    std::fprintf(f.get(), "%lld %.17g %.17g %.17g %.17g %.17g %.17g\n", atom_id(i), v.x(), v.y(), v.z(), w.x(), w.y(),
+                 w.z());
   }
   if (std::ferror(f.get())) throw IoError(path + ": write error");
   std::FILE* raw = f.release();

@@ -1,8 +1,10 @@
 #include "granheat/io/output_writer.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <numeric>
 
 #include "granheat/core/error.hpp"
 
@@ -21,6 +23,14 @@ std::vector<double> flatten(const std::vector<Vec3>& v) {
   std::vector<double> out;
   out.reserve(3 * v.size());
   for (const Vec3& x : v) out.insert(out.end(), {x.x(), x.y(), x.z()});
+  return out;
+}
+
+// v in the order of `order` (v[order[0]], v[order[1]], ...), flattened.
+std::vector<double> flatten(const std::vector<Vec3>& v, const std::vector<std::size_t>& order) {
+  std::vector<double> out;
+  out.reserve(3 * order.size());
+  for (std::size_t k : order) out.insert(out.end(), {v[k].x(), v[k].y(), v[k].z()});
   return out;
 }
 
@@ -137,36 +147,71 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
   std::snprintf(name, sizeof name, "/snapshots/%06ld", snapshots_);
   const std::string g(name);
   const auto n = static_cast<std::uint64_t>(p.size());
-  std::vector<std::int64_t> ids(p.id.begin(), p.id.end());
+  // Rows in id order (the run re-sorts grains in memory, numerics.sort_every),
+  // so that row k is the same grain in every snapshot; the contacts refer to
+  // rows, i < j, sorted.
+  std::vector<std::size_t> order(p.size()), row(p.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  for (std::size_t k = 0; k < order.size(); ++k) row[order[k]] = k;
+  std::vector<std::int64_t> ids;
+  std::vector<double> diameters;
+  for (std::size_t k : order) {
+    ids.push_back(p.id[k]);
+    diameters.push_back(p.diameter[k]);
+  }
   file_.write_dataset(g + "/ids", ids, {n});
-  file_.write_dataset(g + "/positions", flatten(p.position), {n, 3});
-  file_.write_dataset(g + "/velocities", flatten(p.velocity), {n, 3});
-  file_.write_dataset(g + "/angular_velocities", flatten(p.angular_velocity), {n, 3});
-  file_.write_dataset(g + "/diameters", p.diameter, {n});
+  file_.write_dataset(g + "/positions", flatten(p.position, order), {n, 3});
+  file_.write_dataset(g + "/velocities", flatten(p.velocity, order), {n, 3});
+  file_.write_dataset(g + "/angular_velocities", flatten(p.angular_velocity, order), {n, 3});
+  file_.write_dataset(g + "/diameters", diameters, {n});
   file_.write_dataset(g + "/sigma", row_major(m.sigma), {3, 3});
   file_.write_dataset(g + "/sigma_kin", row_major(m.sigma_kin), {3, 3});
   file_.write_dataset(g + "/k_sum", row_major(m.k_sum), {3, 3});
   if (thermal != nullptr && thermal->fields() > 0) {
     // T_i = G_f . x_i + theta_i, one column per imposed gradient.
     const std::size_t fields = thermal->fields();
-    std::vector<double> temperature(p.size() * fields);
-    for (std::size_t i = 0; i < p.size(); ++i)
-      for (std::size_t f = 0; f < fields; ++f) temperature[i * fields + f] = thermal->temperature(f, i, p.position[i]);
+    std::vector<double> temperature;
+    temperature.reserve(p.size() * fields);
+    for (std::size_t i : order)
+      for (std::size_t f = 0; f < fields; ++f) temperature.push_back(thermal->temperature(f, i, p.position[i]));
     file_.write_dataset(g + "/temperature", temperature, {n, static_cast<std::uint64_t>(fields)});
     if (m.thermal.tensor) {
       file_.write_dataset(g + "/k_direct", row_major(m.thermal.k_direct), {3, 3});
       file_.write_dataset(g + "/k_direct_cond", row_major(m.thermal.k_direct_cond), {3, 3});
     }
   }
-  const auto mc = static_cast<std::uint64_t>(c.first.size());
+  // A contact whose rows come in the other order is seen from the other
+  // grain: r_c and the force on j from i change sign.
+  const std::size_t mc = c.first.size();
+  std::vector<std::size_t> by_rows(mc);
+  std::vector<std::array<std::int64_t, 2>> rows(mc);
+  std::vector<double> sign(mc);
+  for (std::size_t k = 0; k < mc; ++k) {
+    const auto ri = static_cast<std::int64_t>(row[static_cast<std::size_t>(c.first[k])]);
+    const auto rj = static_cast<std::int64_t>(row[static_cast<std::size_t>(c.second[k])]);
+    rows[k] = {std::min(ri, rj), std::max(ri, rj)};
+    sign[k] = ri < rj ? 1.0 : -1.0;
+  }
+  std::iota(by_rows.begin(), by_rows.end(), std::size_t{0});
+  std::sort(by_rows.begin(), by_rows.end(), [&](std::size_t a, std::size_t b) { return rows[a] < rows[b]; });
   std::vector<std::int64_t> pairs;
-  pairs.reserve(2 * mc);
-  for (std::size_t k = 0; k < c.first.size(); ++k) pairs.insert(pairs.end(), {c.first[k], c.second[k]});
-  file_.write_dataset(g + "/contacts/pairs", pairs, {mc, 2});
-  file_.write_dataset(g + "/contacts/branch", flatten(c.branch), {mc, 3});
-  file_.write_dataset(g + "/contacts/contact_radius", c.contact_radius, {mc});
-  file_.write_dataset(g + "/contacts/normal_force", flatten(c.normal_force), {mc, 3});
-  file_.write_dataset(g + "/contacts/tangential_force", flatten(c.tangential_force), {mc, 3});
+  std::vector<double> branch, normal_force, tangential_force, radius;
+  for (std::size_t k : by_rows) {
+    pairs.insert(pairs.end(), {rows[k][0], rows[k][1]});
+    const Real s = sign[k];
+    const Vec3 r = s * c.branch[k], fn = s * c.normal_force[k], ft = s * c.tangential_force[k];
+    branch.insert(branch.end(), {r.x(), r.y(), r.z()});
+    normal_force.insert(normal_force.end(), {fn.x(), fn.y(), fn.z()});
+    tangential_force.insert(tangential_force.end(), {ft.x(), ft.y(), ft.z()});
+    radius.push_back(c.contact_radius[k]);
+  }
+  const auto m_rows = static_cast<std::uint64_t>(mc);
+  file_.write_dataset(g + "/contacts/pairs", pairs, {m_rows, 2});
+  file_.write_dataset(g + "/contacts/branch", branch, {m_rows, 3});
+  file_.write_dataset(g + "/contacts/contact_radius", radius, {m_rows});
+  file_.write_dataset(g + "/contacts/normal_force", normal_force, {m_rows, 3});
+  file_.write_dataset(g + "/contacts/tangential_force", tangential_force, {m_rows, 3});
   file_.set_attribute(g, "time", m.time);
   file_.set_attribute(g, "strain", m.strain);
   file_.set_attribute(g, "Lx", m.lengths.x());

@@ -328,6 +328,7 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(numerics, time_step_fraction), open_closed(0, 0.5)),
       real(GH_FIELD(numerics, skin), open_closed(0, 2)),
       integer(GH_FIELD(numerics, threads), non_negative),
+      integer(GH_FIELD(numerics, sort_every), non_negative),
 
       boolean(GH_FIELD(thermal, enabled)),
       string(GH_FIELD(thermal, integrator), one_of({"explicit", "cvode", "steady"})),

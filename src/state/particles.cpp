@@ -39,20 +39,7 @@ Real Particles::mean_diameter() const {
 
 Real Particles::total_mass() const { return std::accumulate(mass.begin(), mass.end(), 0.0); }
 
-namespace {
-
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::size_t>& order) {
-  if (v.empty()) return;
-  std::vector<T> out;
-  out.reserve(v.size());
-  for (std::size_t k : order) out.push_back(v[k]);
-  v = std::move(out);
-}
-
-}  // namespace
-
-void Particles::sort_spatially(const Vec3& lengths, Real bin) {
+std::vector<std::size_t> Particles::spatial_order(const Vec3& lengths, Real bin) const {
   std::array<long, 3> nb{};
   for (int a = 0; a < 3; ++a) nb[a] = std::max(1L, static_cast<long>(lengths[a] / bin));
   auto cell_of = [&](const Vec3& x) {
@@ -66,16 +53,25 @@ void Particles::sort_spatially(const Vec3& lengths, Real bin) {
   std::vector<std::size_t> order(size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
-  permute(position, order);
-  permute(velocity, order);
-  permute(angular_velocity, order);
-  permute(force, order);
-  permute(torque, order);
-  permute(diameter, order);
-  permute(mass, order);
-  permute(inertia, order);
-  permute(conductivity, order);
-  permute(heat_capacity, order);
+  return order;
+}
+
+void Particles::permute(const std::vector<std::size_t>& order) {
+  granheat::permute(id, order);
+  granheat::permute(position, order);
+  granheat::permute(velocity, order);
+  granheat::permute(angular_velocity, order);
+  granheat::permute(force, order);
+  granheat::permute(torque, order);
+  granheat::permute(diameter, order);
+  granheat::permute(mass, order);
+  granheat::permute(inertia, order);
+  granheat::permute(conductivity, order);
+  granheat::permute(heat_capacity, order);
+}
+
+void Particles::sort_spatially(const Vec3& lengths, Real bin) {
+  permute(spatial_order(lengths, bin));
   for (std::size_t i = 0; i < id.size(); ++i) id[i] = static_cast<Index>(i);
 }
 

@@ -97,6 +97,11 @@ class Simulation {
   [[nodiscard]] Real heat_generated() const { return heat_generated_; }
   // Forces the neighbour list and contact table to be rebuilt now.
   void rebuild_neighbors();
+  // Re-sorts the grains in space (Particles::spatial_order) and carries
+  // every per-grain and per-pair state along; ids are kept. The neighbour
+  // list must be rebuilt after it.
+  void sort_grains();
+  [[nodiscard]] long last_sort_step() const { return last_sort_step_; }
 
   // Thermal model (null / empty when thermal.enabled = false).
   [[nodiscard]] bool thermal_enabled() const { return thermal_integrator_ != nullptr; }
@@ -156,6 +161,7 @@ class Simulation {
   Real compression_rate_ = 0.0;          // max isotropic strain rate of the compression
   Real last_sigma_yy_ = 0.0, last_pressure_ = 0.0;
   long steps_ = 0;
+  long last_sort_step_ = 0;  // steps_ at the last spatial sort (numerics.sort_every)
   ThermalState thermal_;
   mutable ThermalNetwork network_;
   mutable bool network_current_ = false;  // network_ is that of the last contact pass
@@ -188,7 +194,15 @@ ContactPassTotals Simulation::step(Observer&& observe) {
   {
     auto t = timers_.time(Phase::Neighbor);
     const Real growth = diameters_changed_ ? std::max<Real>(0.0, neighbors_.max_growth(particles_)) : 0.0;
-    if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth, threads_)) rebuild_neighbors();
+    // A sort is due by the step count alone (not by when the list happens to
+    // be rebuilt), so that a run restored from a checkpoint sorts at the same
+    // steps and continues bitwise.
+    if (config_.numerics.sort_every > 0 && steps_ - last_sort_step_ >= config_.numerics.sort_every) {
+      sort_grains();
+      rebuild_neighbors();
+    } else if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth, threads_)) {
+      rebuild_neighbors();
+    }
   }
   ContactPassTotals totals;
   const bool thermal_step = thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0;

@@ -26,6 +26,14 @@ struct ContactTable {
   // (first, second), keeping history of surviving pairs.
   void assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second);
 
+  // The grains were renumbered, old index g -> new_index[g]: every pair
+  // becomes (new_index[i], new_index[j]) with the smaller index first, the
+  // history seen from that grain (a pair whose order flips has its
+  // tangential displacement and rolling angle negated: they are j's motion
+  // relative to i; the twist angle, about n = r_c / |r_c|, flips twice and
+  // is unchanged), and the table is sorted again by (first, second).
+  void renumber(const std::vector<std::size_t>& new_index);
+
   void reset_history(std::size_t c) {
     tangential_displacement[c].setZero();
     rolling_angle[c].setZero();

@@ -38,6 +38,8 @@ class Hdf5File {
   // True if a group or dataset lives at object_path. False (no error) when an
   // intermediate group is missing or is not a group.
   bool exists(const std::string& object_path) const;
+  // True if the object (which must exist) carries an attribute of that name.
+  bool has_attribute(const std::string& object_path, const std::string& name) const;
   // Creates missing intermediate groups; fine if the group already exists.
   void create_group(const std::string& group_path);
   std::vector<std::string> list_children(const std::string& group_path) const;  // sorted names

@@ -3,8 +3,10 @@
 //
 // Velocities are lab-frame velocities (they include the mean shear flow
 // gamma_dot (y - Ly/2) e_x). Positions are kept wrapped into the cell by
-// LeesEdwardsCell::wrap. Grain index == grain id: grains are sorted in space
-// once, when a sample is made (sort_spatially), not during a run.
+// LeesEdwardsCell::wrap. Grains are sorted in space when a sample is made
+// (sort_spatially: index == id) and again every numerics.sort_every steps
+// of a run (Simulation::sort_grains), so the index of a grain may change;
+// its id does not.
 #include <vector>
 
 #include "granheat/core/types.hpp"
@@ -35,12 +37,28 @@ struct Particles {
   [[nodiscard]] Real mean_diameter() const;
   [[nodiscard]] Real total_mass() const;
 
-  // Reorders the grains along cells of width ~bin in the box [0, lengths)
-  // (x fastest, then y, then z), so that grains close in space are close in
-  // memory: the contact pass then reads neighbours from cache. Call before
-  // anything indexes the grains (contacts, thermal state); ids follow the
-  // new order.
+  // The order along cells of width ~bin in the box [0, lengths) (x fastest,
+  // then y, then z), so that grains close in space are close in memory and
+  // the contact pass reads neighbours from cache: order[k] is the grain that
+  // goes to index k. (x, the shear direction, fastest: the mean flow moves a
+  // grain along its row, and the order decays only by the slower mixing
+  // across rows.)
+  [[nodiscard]] std::vector<std::size_t> spatial_order(const Vec3& lengths, Real bin) const;
+  // Every grain's data, id included, moves from index order[k] to k.
+  void permute(const std::vector<std::size_t>& order);
+  // permute(spatial_order(...)), then ids renumbered to the new indices:
+  // for a new sample, before anything indexes the grains.
   void sort_spatially(const Vec3& lengths, Real bin);
 };
+
+// v[k] <- v[order[k]] (an empty v stays empty).
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::size_t>& order) {
+  if (v.empty()) return;
+  std::vector<T> out;
+  out.reserve(v.size());
+  for (std::size_t k : order) out.push_back(v[k]);
+  v = std::move(out);
+}
 
 }  // namespace granheat

@@ -45,6 +45,8 @@ struct ThermalState {
   [[nodiscard]] Real temperature(std::size_t f, std::size_t i, const Vec3& x) const {
     return gradient[f].dot(x) + theta[f * grains + i];
   }
+  // Every grain's values move from index order[k] to k (Particles::permute).
+  void permute(const std::vector<std::size_t>& order);
   // Total heat sum_i C_i theta_i of a field (conserved by conduction alone).
   [[nodiscard]] Real heat(std::size_t f) const {
     Real h = 0;
