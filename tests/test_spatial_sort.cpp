@@ -53,5 +53,24 @@ TEST(SpatialSort, IsAPermutationThatBringsNeighboursClose) {
   EXPECT_LT(after, 600.0) << "before " << before;
 }
 
+// In an elongated box the long axis is the slowest of the order, so that a
+// layer (the memory distance to the next layer's neighbours) is a section
+// across the short axes: 13 x 13 cells of width 1.2 here, not 40 x 13.
+TEST(SpatialSort, TheLongAxisIsTheSlowest) {
+  const Vec3 L(48.0, 16.0, 16.0);
+  Particles p = test::random_grains(8000, L, 1.0, 0.2, 5);
+  const LeesEdwardsCell cell(L, 0.0);
+  p.sort_spatially(L, 1.2);
+  const double q75 = index_distance(p, cell, 1.5, 0.75);
+  // ~1 grain per cell: ~13 x 13 cells per layer (x-fastest order: ~520).
+  EXPECT_LT(q75, 300.0);
+  EXPECT_GT(q75, 100.0);
+  // Consecutive grains are neighbours along y (the fastest axis): |dx| stays within a cell.
+  std::size_t same_x_cell = 0;
+  for (std::size_t i = 1; i < p.size(); ++i)
+    same_x_cell += static_cast<int>(p.position[i].x() / 1.2) == static_cast<int>(p.position[i - 1].x() / 1.2) ? 1 : 0;
+  EXPECT_GT(same_x_cell, p.size() * 9 / 10);
+}
+
 }  // namespace
 }  // namespace granheat

@@ -42,11 +42,16 @@ Real Particles::total_mass() const { return std::accumulate(mass.begin(), mass.e
 std::vector<std::size_t> Particles::spatial_order(const Vec3& lengths, Real bin) const {
   std::array<long, 3> nb{};
   for (int a = 0; a < 3; ++a) nb[a] = std::max(1L, static_cast<long>(lengths[a] / bin));
+  // The axis with the most bins slowest: a layer of the other two is the
+  // smallest, and so is the memory distance to the next layer's neighbours.
+  std::array<int, 3> axes{0, 1, 2};  // fast, mid, slow
+  std::stable_sort(axes.begin(), axes.end(), [&](int a, int b) { return nb[a] < nb[b]; });
+  const int fast = axes[0], mid = axes[1], slow = axes[2];
   auto cell_of = [&](const Vec3& x) {
     std::array<long, 3> c{};
     for (int a = 0; a < 3; ++a)
       c[a] = std::clamp(static_cast<long>(x[a] / lengths[a] * static_cast<Real>(nb[a])), 0L, nb[a] - 1);
-    return (c[2] * nb[1] + c[1]) * nb[0] + c[0];
+    return (c[slow] * nb[mid] + c[mid]) * nb[fast] + c[fast];
   };
   std::vector<long> key(size());
   for (std::size_t i = 0; i < size(); ++i) key[i] = cell_of(position[i]);

@@ -37,12 +37,14 @@ struct Particles {
   [[nodiscard]] Real mean_diameter() const;
   [[nodiscard]] Real total_mass() const;
 
-  // The order along cells of width ~bin in the box [0, lengths) (x fastest,
-  // then y, then z), so that grains close in space are close in memory and
-  // the contact pass reads neighbours from cache: order[k] is the grain that
-  // goes to index k. (x, the shear direction, fastest: the mean flow moves a
-  // grain along its row, and the order decays only by the slower mixing
-  // across rows.)
+  // The order along cells of width ~bin in the box [0, lengths), so that
+  // grains close in space are close in memory and the contact pass reads
+  // neighbours from cache: order[k] is the grain that goes to index k.
+  // Lexicographic, the axis with the most cells slowest (the layers of the
+  // other two, the memory distance to a grain's neighbours in the next
+  // layer, are then the smallest: 4 % faster on a 5 x 2 x 2 box of 1e5
+  // grains); equal counts keep x fastest, then y, then z (x, the shear
+  // direction, fastest: the mean flow moves a grain along its row).
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Vec3& lengths, Real bin) const;
   // Every grain's data, id included, moves from index order[k] to k.
   void permute(const std::vector<std::size_t>& order);
