@@ -67,11 +67,13 @@ TEST(NeighborList, BuildMatchesBruteForce) {
     for (const Real s : offsets) {
       LeesEdwardsCell cell(L, 0.1);
       cell.set_shear_offset(s);
-      NeighborList list(p.max_diameter(), kSkin);
-      list.build(p, cell);
-      expect_sorted_half_list(list);
       const auto expect = test::brute_pairs_within_reach(p, cell, kSkin);
-      ASSERT_EQ(list_pairs(list), expect) << "L=" << L.transpose() << " s=" << s;
+      for (int threads : {1, 2, 3}) {  // built on threads: the same list
+        NeighborList list(p.max_diameter(), kSkin);
+        list.build(p, cell, threads);
+        expect_sorted_half_list(list);
+        ASSERT_EQ(list_pairs(list), expect) << "L=" << L.transpose() << " s=" << s << " threads " << threads;
+      }
       pairs += static_cast<long>(expect.size());
       ++cases;
     }

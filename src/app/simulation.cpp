@@ -252,7 +252,7 @@ void Simulation::rebuild_neighbors() {
   if (particles_.max_diameter() > neighbors_.cutoff())
     neighbors_ = NeighborList(particles_.max_diameter() * 1.02, neighbors_.skin());
   diameters_changed_ = false;
-  neighbors_.build(particles_, cell_);
+  neighbors_.build(particles_, cell_, threads_);
   neighbors_.set_reference_shear(total_shear_displacement_);
   table_.assign_pairs(neighbors_.first(), neighbors_.second());
 }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/parallel.hpp"
 
 namespace granheat {
 
@@ -24,7 +25,7 @@ int cell_index(Real x, Real width, int n) {
 
 }  // namespace
 
-void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell) {
+void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int threads) {
   const Vec3& L = cell.lengths();
   const Real r = radius();
   for (int a = 0; a < 3; ++a) {
@@ -60,6 +61,8 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell) {
   // it, deduplicated (small cells counts wrap onto themselves).
   std::vector<std::vector<int>> stencil(ncells);
   const Real s = cell.shear_offset();
+  const int team = std::max(1, threads);
+#pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
   for (int cz = 0; cz < nc[2]; ++cz)
     for (int cy = 0; cy < nc[1]; ++cy)
       for (int cx = 0; cx < nc[0]; ++cx) {
@@ -89,23 +92,33 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell) {
         st.erase(std::unique(st.begin(), st.end()), st.end());
       }
 
+  // The pairs of grains [chunk_begin(k), chunk_begin(k + 1)) per chunk, on
+  // the threads, concatenated in chunk order: the list does not depend on
+  // the thread count.
+  const auto chunks = static_cast<std::size_t>(team);
+  std::vector<std::vector<Index>> firsts(chunks), seconds(chunks);
+#pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
+  for (std::size_t k = 0; k < chunks; ++k) {
+    std::vector<Index> row;
+    for (std::size_t i = chunk_begin(n, chunks, k); i < chunk_begin(n, chunks, k + 1); ++i) {
+      row.clear();
+      for (int c : stencil[grain_cell[i]])
+        for (Index j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
+          if (static_cast<std::size_t>(j) <= i) continue;
+          // The pair's own reach plus the skin (at most the cells' radius).
+          const Real reach = 0.5 * (p.diameter[i] + p.diameter[static_cast<std::size_t>(j)]) + skin_;
+          if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < reach * reach) row.push_back(j);
+        }
+      std::sort(row.begin(), row.end());
+      firsts[k].insert(firsts[k].end(), row.size(), static_cast<Index>(i));
+      seconds[k].insert(seconds[k].end(), row.begin(), row.end());
+    }
+  }
   first_.clear();
   second_.clear();
-  std::vector<Index> row;
-  for (std::size_t i = 0; i < n; ++i) {
-    row.clear();
-    for (int c : stencil[grain_cell[i]])
-      for (Index j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
-        if (static_cast<std::size_t>(j) <= i) continue;
-        // The pair's own reach plus the skin (at most the cells' radius).
-        const Real reach = 0.5 * (p.diameter[i] + p.diameter[static_cast<std::size_t>(j)]) + skin_;
-        if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < reach * reach) row.push_back(j);
-      }
-    std::sort(row.begin(), row.end());
-    for (Index j : row) {
-      first_.push_back(static_cast<Index>(i));
-      second_.push_back(j);
-    }
+  for (std::size_t k = 0; k < chunks; ++k) {
+    first_.insert(first_.end(), firsts[k].begin(), firsts[k].end());
+    second_.insert(second_.end(), seconds[k].begin(), seconds[k].end());
   }
   position_at_build_ = p.position;
   diameter_at_build_ = p.diameter;

@@ -32,7 +32,8 @@ class NeighborList {
 
   // Rebuilds from scratch. Throws if the cell is smaller than twice the list
   // radius in some direction (nearest images would not be unique).
-  void build(const Particles& particles, const LeesEdwardsCell& cell);
+  // On `threads` OpenMP threads: the same list for any count.
+  void build(const Particles& particles, const LeesEdwardsCell& cell, int threads = 1);
   // total_shear_displacement: the unwrapped integral of gamma_dot Ly dt.
   // growth: the largest increase of a diameter since the build (thermal
   // expansion; max_growth() measures it).
