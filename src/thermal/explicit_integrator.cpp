@@ -43,7 +43,7 @@ void ExplicitThermalIntegrator::record(long n, Real stable) {
 
 void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
                                         const std::vector<Vec3>& advection, Real dt) {
-  const Real stable = explicit_stable_step(s, net);
+  const Real stable = explicit_stable_step(s, net, sum_h_);
   const long n = substeps(stable, dt);
   const Real h = dt / static_cast<Real>(n);
   for (long k = 0; k < n; ++k) {

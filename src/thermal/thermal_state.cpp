@@ -61,7 +61,12 @@ void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, 
 }
 
 Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net) {
-  std::vector<Real> sum_h(s.ambient_conductance);
+  std::vector<Real> scratch;
+  return explicit_stable_step(s, net, scratch);
+}
+
+Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& sum_h) {
+  sum_h.assign(s.ambient_conductance.begin(), s.ambient_conductance.end());
   for (std::size_t c = 0; c < net.size(); ++c) {
     sum_h[net.first[c]] += net.conductance[c];
     sum_h[net.second[c]] += net.conductance[c];

@@ -83,7 +83,8 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   [[nodiscard]] long substeps(Real stable, Real dt) const;
   void record(long n, Real stable);  // n sub-steps taken
   long fixed_substeps_;
-  std::vector<Real> rate_;
+  std::vector<Real> rate_;   // rates, or the fused step's new theta
+  std::vector<Real> sum_h_;  // the Gershgorin sums of advance()
 };
 
 class SteadyThermalSolver final : public ThermalIntegrator {

@@ -1,0 +1,75 @@
+// No heap allocation in the step loop: between neighbour-list rebuilds (and
+// spatial sorts) a time step reuses every buffer, with the thermal model on
+// or off, the fused explicit conduction or the network path, on one thread
+// or several. The test binary counts every operator new. (Not covered: the
+// CVODE integrator, which assembles its sparse Jacobian with Eigen's
+// setFromTriplets at every solve, about 6 allocations per step.)
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "thermal_support.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// Replacements of the global allocation functions for the whole test binary:
+// they count, then do what the default ones do.
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace granheat {
+namespace {
+
+struct StepCase {
+  const char* name;
+  std::vector<std::string> overrides;
+};
+
+class StepLoop : public ::testing::TestWithParam<StepCase> {};
+
+TEST_P(StepLoop, AllocatesNothingBetweenRebuilds) {
+  const thermal_test::Packing& pk = thermal_test::sheared_packing();
+  // A wide skin: no rebuild in the window.
+  std::vector<std::string> o = {"grains.count=300", "grains.seed=7", "material.rolling=true", "material.twisting=true",
+                                "numerics.skin=1.5"};
+  o.insert(o.end(), GetParam().overrides.begin(), GetParam().overrides.end());
+  Simulation sim(parse_config("", o, "<allocation test>"), pk.particles, pk.cell);
+  sim.start_shear();
+  for (int k = 0; k < 20; ++k) sim.step();  // buffers sized, OpenMP team made
+  const long builds = sim.neighbors().builds(), sorts = sim.last_sort_step();
+  const long before = g_allocations.load();
+  for (int k = 0; k < 50; ++k) sim.step();
+  const long allocations = g_allocations.load() - before;
+  ASSERT_EQ(sim.neighbors().builds(), builds) << "a rebuild in the window: the test would not test the step alone";
+  ASSERT_EQ(sim.last_sort_step(), sorts);
+  EXPECT_EQ(allocations, 0) << "operator new calls in 50 steps";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, StepLoop,
+    ::testing::Values(
+        StepCase{"mechanics", {}}, StepCase{"mechanics_2_threads", {"numerics.threads=2"}},
+        StepCase{"fused_conduction", {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "numerics.threads=2"}},
+        StepCase{"tensor", {"thermal.enabled=true", "thermal.measure_tensor=true", "numerics.threads=2"}},
+        StepCase{"shear_heating", {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "heating.shear_heating=true"}},
+        // the network recorded in the pass, integrated on it (explicit, sub-cycled)
+        StepCase{"network_path",
+                 {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.substeps=3", "numerics.threads=2"}}),
+    [](const ::testing::TestParamInfo<StepCase>& info) { return std::string(info.param.name); });
+
+}  // namespace
+}  // namespace granheat
