@@ -65,7 +65,8 @@ Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net) {
   return explicit_stable_step(s, net, scratch);
 }
 
-Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& sum_h) {
+Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& scratch) {
+  std::vector<Real>& sum_h = scratch;
   sum_h.assign(s.ambient_conductance.begin(), s.ambient_conductance.end());
   for (std::size_t c = 0; c < net.size(); ++c) {
     sum_h[net.first[c]] += net.conductance[c];
