@@ -19,13 +19,6 @@ std::array<double, 9> row_major(const Mat3& t) {
   return a;
 }
 
-std::vector<double> flatten(const std::vector<Vec3>& v) {
-  std::vector<double> out;
-  out.reserve(3 * v.size());
-  for (const Vec3& x : v) out.insert(out.end(), {x.x(), x.y(), x.z()});
-  return out;
-}
-
 // v in the order of `order` (v[order[0]], v[order[1]], ...), flattened.
 std::vector<double> flatten(const std::vector<Vec3>& v, const std::vector<std::size_t>& order) {
   std::vector<double> out;
