@@ -169,7 +169,7 @@ class Simulation {
   ExplicitThermalIntegrator* explicit_integrator_ = nullptr;  // thermal_integrator_ when explicit
   ThreadedContactPass pass_;
   int threads_ = 1;
-  bool fused_flows_ = false;              // the last pass accumulated heat_inflow_ for the thermal step
+  bool fused_flows_ = false;              // the last pass accumulated heat_sums_ for the thermal step
   std::vector<Real> heat_sums_;           // fused conduction: inflows and sum_c H_c (HeatSums layout)
   std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
   std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
