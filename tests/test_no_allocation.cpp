@@ -14,22 +14,47 @@
 
 #include "thermal_support.hpp"
 
+// Under AddressSanitizer the allocation functions are the sanitizer's (it
+// pairs every new with its own delete): the count is taken in the other
+// builds only.
+#if defined(__SANITIZE_ADDRESS__)
+#define GRANHEAT_COUNT_ALLOCATIONS 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GRANHEAT_COUNT_ALLOCATIONS 0
+#endif
+#endif
+#ifndef GRANHEAT_COUNT_ALLOCATIONS
+#define GRANHEAT_COUNT_ALLOCATIONS 1
+#endif
+
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
-// Replacements of the global allocation functions for the whole test binary:
-// they count, then do what the default ones do.
+#if GRANHEAT_COUNT_ALLOCATIONS
+// Replacements of the global allocation functions for the whole test binary
+// (plain and nothrow; the aligned ones are left to the library, whose
+// aligned new and delete pair with each other): they count, then do what
+// the default ones do.
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(size == 0 ? 1 : size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept { return operator new(size, tag); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+#endif
 
 namespace granheat {
 namespace {
@@ -42,6 +67,7 @@ struct StepCase {
 class StepLoop : public ::testing::TestWithParam<StepCase> {};
 
 TEST_P(StepLoop, AllocatesNothingBetweenRebuilds) {
+  if (!GRANHEAT_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocations are not counted under AddressSanitizer";
   const thermal_test::Packing& pk = thermal_test::sheared_packing();
   // A wide skin: no rebuild in the window.
   std::vector<std::string> o = {"grains.count=300", "grains.seed=7", "material.rolling=true", "material.twisting=true",
