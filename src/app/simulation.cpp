@@ -10,6 +10,7 @@
 #include <string>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/permute.hpp"
 #include "granheat/scenario/sample.hpp"
 
 namespace granheat {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <numeric>
 
-#include "granheat/state/particles.hpp"
+#include "granheat/core/permute.hpp"
 
 namespace granheat {
 

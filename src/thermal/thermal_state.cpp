@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "granheat/core/permute.hpp"
+
 namespace granheat {
 
 void ThermalState::permute(const std::vector<std::size_t>& order) {
@@ -61,12 +63,11 @@ void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, 
 }
 
 Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net) {
-  std::vector<Real> scratch;
-  return explicit_stable_step(s, net, scratch);
+  std::vector<Real> sum_h;
+  return explicit_stable_step(s, net, sum_h);
 }
 
-Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& scratch) {
-  std::vector<Real>& sum_h = scratch;
+Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& sum_h) {
   sum_h.assign(s.ambient_conductance.begin(), s.ambient_conductance.end());
   for (std::size_t c = 0; c < net.size(); ++c) {
     sum_h[net.first[c]] += net.conductance[c];

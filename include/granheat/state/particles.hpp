@@ -9,6 +9,7 @@
 // its id does not.
 #include <vector>
 
+#include "granheat/core/permute.hpp"
 #include "granheat/core/types.hpp"
 
 namespace granheat {
@@ -52,15 +53,5 @@ struct Particles {
   // for a new sample, before anything indexes the grains.
   void sort_spatially(const Vec3& lengths, Real bin);
 };
-
-// v[k] <- v[order[k]] (an empty v stays empty).
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::size_t>& order) {
-  if (v.empty()) return;
-  std::vector<T> out;
-  out.reserve(v.size());
-  for (std::size_t k : order) out.push_back(v[k]);
-  v = std::move(out);
-}
 
 }  // namespace granheat

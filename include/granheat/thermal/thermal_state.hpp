@@ -66,8 +66,9 @@ void conduction_rates(const ThermalState& s, const ThermalNetwork& net, const st
 // Largest stable forward-Euler step of the network by Gershgorin:
 // min_i C_i / (sum_c H_c + h_i) (PHYSICS.md 4). Infinite without contacts.
 Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net);
-// The same with the per-grain sums in `scratch` (no allocation once sized).
-Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& scratch);
+// The same with the per-grain sums sum_c H_c + h_i left in `sum_h` (no
+// allocation once sized).
+Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& sum_h);
 
 // Contact-pass observer: records the conducting network (same pass as the
 // forces, no second pass over the neighbour list).
