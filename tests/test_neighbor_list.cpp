@@ -210,6 +210,84 @@ TEST(NeighborList, ListStaysCompleteInShearedBreathingCell) {
   EXPECT_LT(rebuilds, 30);
 }
 
+TEST(NeighborList, FusedFirstHalfStepIsKickDilateDriftAndTheRebuildCheck) {
+  // kick_dilate_drift (one pass, block by block) against half_kick, dilate
+  // and drift in turn, and its largest displacement against needs_rebuild:
+  // grains fast enough that many cross every face in a step (and the y face
+  // with the Lees-Edwards shift), with and without a dilation, on 1 and 2
+  // threads and across several grain blocks.
+  std::mt19937_64 rng(71);
+  std::normal_distribution<Real> g;
+  const Vec3 L0(9.0, 12.0, 8.0);
+  Particles start = grains_for(L0, 67);  // 518 grains: three blocks, the last one short
+  ASSERT_GT(start.size(), 2 * detail::kGrainBlock);
+  for (std::size_t i = 0; i < start.size(); ++i) {
+    start.velocity[i] = Vec3(g(rng), g(rng), g(rng));
+    start.angular_velocity[i] = Vec3(g(rng), g(rng), g(rng));
+    start.force[i] = Vec3(g(rng), g(rng), g(rng));
+    start.torque[i] = Vec3(g(rng), g(rng), g(rng));
+  }
+  const Real dt = 0.4;
+  for (int threads : {1, 2}) {
+    for (bool dilating : {false, true}) {
+      Particles fused = start, separate = start;
+      LeesEdwardsCell fused_cell(L0, 0.3), separate_cell(L0, 0.3);
+      fused_cell.set_shear_offset(1.3);
+      separate_cell.set_shear_offset(1.3);
+      NeighborList list(start.max_diameter(), kSkin);
+      list.build(start, fused_cell);
+      Real total_shear = 0.0;
+      list.set_reference_shear(total_shear);
+      long crossings = 0, rebuilds_due = 0;
+      for (int step = 0; step < 4; ++step) {
+        Vec3 L = fused_cell.lengths();
+        if (dilating) L.y() *= 1.0 + 0.01 * (step % 2 == 0 ? 1.0 : -0.7);
+        total_shear += fused_cell.shear_rate() * L.y() * dt;
+        const std::vector<Vec3> before = separate.position;
+        half_kick(separate, dt);
+        dilate(separate, separate_cell, L);
+        separate_cell.advance_shear(dt);
+        drift(separate, separate_cell, dt);
+        const bool expected = list.needs_rebuild(separate, separate_cell, total_shear);
+
+        const Dilation dilation = dilate_cell(fused_cell, L);
+        EXPECT_EQ(dilation.active, dilating);
+        fused_cell.advance_shear(dt);
+        const Real max2 = kick_dilate_drift(fused, dilation, fused_cell, dt, threads,
+                                            list.displacement_since_build(fused_cell, total_shear));
+        for (std::size_t i = 0; i < start.size(); ++i) {
+          for (int a = 0; a < 3; ++a) {
+            ASSERT_EQ(fused.position[i][a], separate.position[i][a]) << "grain " << i << " step " << step;
+            ASSERT_EQ(fused.velocity[i][a], separate.velocity[i][a]) << "grain " << i << " step " << step;
+            ASSERT_EQ(fused.angular_velocity[i][a], separate.angular_velocity[i][a]) << "grain " << i;
+          }
+          crossings += std::abs(separate.position[i].y() - before[i].y()) > 0.5 * L.y() ? 1 : 0;
+        }
+        Real brute = 0.0;
+        const DisplacementSinceBuild d = list.displacement_since_build(separate_cell, total_shear);
+        for (std::size_t i = 0; i < start.size(); ++i)
+          brute = std::max(brute, d.squared(i, separate.position[i].data()));
+        EXPECT_EQ(max2, brute);
+        EXPECT_EQ(list.exceeds_skin(max2, fused_cell, total_shear), expected);
+        rebuilds_due += expected ? 1 : 0;
+        // Without a list the check cannot pass: kick_dilate_drift with NoDisplacement returns 0.
+        Particles copy = fused;
+        EXPECT_EQ(kick_dilate_drift(copy, Dilation{}, fused_cell, 0.0, threads, NoDisplacement{}), 0.0);
+      }
+      EXPECT_GT(crossings, 10);
+      EXPECT_GT(rebuilds_due, 0);  // the grains moved much more than the skin
+    }
+  }
+  // The check itself: a list that has not moved does not need a rebuild.
+  LeesEdwardsCell cell(L0, 0.3);
+  NeighborList list(start.max_diameter(), kSkin);
+  list.build(start, cell);
+  list.set_reference_shear(0.0);
+  EXPECT_FALSE(list.exceeds_skin(0.0, cell, 0.0));
+  EXPECT_TRUE(list.exceeds_skin(kSkin * kSkin, cell, 0.0));  // 2 |d'| > skin
+  EXPECT_FALSE(list.exceeds_skin(0.2 * kSkin * kSkin, cell, 0.0));
+}
+
 // ------------------------------------------------------------ contact history
 //
 // A sliding, rolling, twisting pair with prescribed straight-line motion

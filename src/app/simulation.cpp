@@ -116,18 +116,25 @@ void Simulation::apply_initial_heating() {
   }
 }
 
-void Simulation::account_energy(const ContactPassTotals& totals) {
+void Simulation::kick_and_account_energy(const ContactPassTotals& totals) {
   // Power of the cell on the grains (see simulation.hpp), evaluated at the
-  // end of the step and integrated with the trapezoidal rule.
+  // end of the step and integrated with the trapezoidal rule; its grain sums
+  // in the same pass as the second half kick.
   const Vec3 L = cell_.lengths();
   const Real gamma_dot = phase_ == SimulationPhase::Shear ? cell_.shear_rate() : 0.0;
   const Real strain_rate_y = cell_.height_rate() / L.y();
   // (sum_i m_i v'_x v_y, sum_i m_i v'_x (y - Ly/2))
-  const Eigen::Vector2d sums = parallel_sum(particles_.size(), threads_, Eigen::Vector2d(0.0, 0.0), [&](std::size_t i) {
-    const Real y = particles_.position[i].y() - 0.5 * L.y();
-    const Real vx = particles_.velocity[i].x() - gamma_dot * y;
-    return Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
-  });
+  const Eigen::Vector2d sums = parallel_reduce_blocks(
+      particles_.size(), threads_, detail::kGrainBlock, Eigen::Vector2d(0.0, 0.0),
+      [&](std::size_t begin, std::size_t end, Eigen::Vector2d& partial) {
+        detail::kick_range(particles_, dt_, begin, end);
+        for (std::size_t i = begin; i < end; ++i) {
+          const Real y = particles_.position[i].y() - 0.5 * L.y();
+          const Real vx = particles_.velocity[i].x() - gamma_dot * y;
+          partial += Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
+        }
+      },
+      [](Eigen::Vector2d& total, const Eigen::Vector2d& partial) { total += partial; });
   const Real kinetic_xy = sums[0], moment = sums[1];
   const Real power = -gamma_dot * (totals.virial_xy + kinetic_xy) - strain_rate_y * totals.virial_yy -
                      gamma_dot * strain_rate_y * moment;
@@ -258,17 +265,16 @@ void Simulation::rebuild_neighbors() {
   table_.assign_pairs(neighbors_.first(), neighbors_.second());
 }
 
-void Simulation::move_cell(Real dt) {
+Dilation Simulation::move_cell(Real dt) {
   const Vec3 L = cell_.lengths();
   switch (phase_) {
-    case SimulationPhase::Static: return;
+    case SimulationPhase::Static: return {};
     case SimulationPhase::Compression: {
       // Isotropic strain rate, slowing down as the pressure nears the target.
       const Real miss = std::clamp(1.0 - last_pressure_ / control_.target, -1.0, 1.0);
       const Real rate = -compression_rate_ * miss;
       cell_.set_length_rate(rate * L);
-      dilate(particles_, cell_, L * (1.0 + rate * dt), threads_);
-      return;
+      return dilate_cell(cell_, L * (1.0 + rate * dt));
     }
     case SimulationPhase::Relaxation:
     case SimulationPhase::Shear: {
@@ -276,14 +282,15 @@ void Simulation::move_cell(Real dt) {
       cell_.set_height_rate(rate);
       Vec3 next = L;
       next.y() += rate * dt;
-      dilate(particles_, cell_, next, threads_);
+      const Dilation dilation = dilate_cell(cell_, next);
       if (phase_ == SimulationPhase::Shear) {
         total_shear_displacement_ += cell_.shear_rate() * cell_.lengths().y() * dt;
         cell_.advance_shear(dt);
       }
-      return;
+      return dilation;
     }
   }
+  return {};
 }
 
 void Simulation::prepare(const std::function<void(const char*, Real)>& report) {

@@ -133,44 +133,50 @@ Real NeighborList::max_growth(const Particles& p) const {
   return g;
 }
 
-bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear, Real growth,
-                                 int threads) const {
-  if (position_at_build_.size() != p.size()) return true;
-  const Vec3& L = cell.lengths();
-  const Real d_gamma = (total_shear - shear_at_build_) / L.y();
-  const Vec3 d_eps = L.cwiseQuotient(length_at_build_) - Vec3::Ones();
-  const Real shear = total_shear - shear_at_build_;
-  // Displacement since the build (nearest image handles wrapping), minus the
-  // affine shear and dilation of the build position. The affine shear is
-  // that of the mean flow gamma_dot (y - Ly/2) e_x
+DisplacementSinceBuild NeighborList::displacement_since_build(const LeesEdwardsCell& cell, Real total_shear) const {
+  // Minus the affine shear and dilation of the build position. The affine
+  // shear is that of the mean flow gamma_dot (y - Ly/2) e_x
   // (LeesEdwardsCell::streaming_velocity), zero at mid-height: measured from
   // y = 0 instead, every grain would carry a spurious uniform drift of half
   // the offset change and the list would be rebuilt Ly / (2 radius) times too
-  // often. Plain components and local constants, so that the loop vectorizes.
-  const LeesEdwardsCell local = cell;  // NOLINT(performance-unnecessary-copy-initialization): kept in registers
-  const Real* x0 = position_at_build_.data()->data();
+  // often.
+  DisplacementSinceBuild d;
+  d.cell_ = cell;
+  d.x0_ = position_at_build_.data()->data();
+  d.shear_ = total_shear - shear_at_build_;
+  d.inverse_height_at_build_ = 1.0 / length_at_build_.y();
+  const Vec3 strain = cell.lengths().cwiseQuotient(length_at_build_) - Vec3::Ones();
+  d.strain_x_ = strain.x();
+  d.strain_y_ = strain.y();
+  d.strain_z_ = strain.z();
+  return d;
+}
+
+bool NeighborList::exceeds_skin(Real max_displacement2, const LeesEdwardsCell& cell, Real total_shear,
+                                Real growth) const {
+  const Vec3& L = cell.lengths();
+  const Real d_gamma = (total_shear - shear_at_build_) / L.y();
+  const Vec3 d_eps = L.cwiseQuotient(length_at_build_) - Vec3::Ones();
+  const Real affine = (std::abs(d_gamma) + d_eps.cwiseAbs().maxCoeff()) * radius();
+  // Grains that grew by up to `growth` reach further by as much.
+  return 2.0 * std::sqrt(max_displacement2) + affine + growth > skin_;
+}
+
+bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell, Real total_shear, Real growth,
+                                 int threads) const {
+  if (!built_for(p)) return true;
+  // A local copy, so that its members stay in registers and the loop vectorizes.
+  const DisplacementSinceBuild displacement = displacement_since_build(cell, total_shear);
   const Real* x = p.position.data()->data();
-  const Real inv_ly_build = 1.0 / length_at_build_.y();
-  const Real ex = d_eps.x(), ey = d_eps.y(), ez = d_eps.z();
-  auto displacement2 = [=](std::size_t i) {
-    const Vec3 a(x0[3 * i], x0[3 * i + 1], x0[3 * i + 2]);
-    Vec3 d = local.nearest_image(a, Vec3(x[3 * i], x[3 * i + 1], x[3 * i + 2])).branch;
-    d.x() -= shear * (a.y() * inv_ly_build - 0.5) + ex * a.x();
-    d.y() -= ey * a.y();
-    d.z() -= ez * a.z();
-    return d.x() * d.x() + d.y() * d.y() + d.z() * d.z();
-  };
   Real max2 = 0.0;
   const std::size_t n = p.size();
   if (threads > 1) {
 #pragma omp parallel for schedule(static) reduction(max : max2) num_threads(threads)
-    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement2(i));
+    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement.squared(i, x + 3 * i));
   } else {
-    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement2(i));
+    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement.squared(i, x + 3 * i));
   }
-  const Real affine = (std::abs(d_gamma) + d_eps.cwiseAbs().maxCoeff()) * radius();
-  // Grains that grew by up to `growth` reach further by as much.
-  return 2.0 * std::sqrt(max2) + affine + growth > skin_;
+  return exceeds_skin(max2, cell, total_shear, growth);
 }
 
 }  // namespace granheat

@@ -16,6 +16,7 @@
 // threads (forces/threaded_contact_pass.hpp), except on measured steps,
 // whose observers run in one thread.
 #include <functional>
+#include <limits>
 #include <memory>
 #include <type_traits>
 
@@ -130,12 +131,12 @@ class Simulation {
  private:
   void init();
   void init_thermal();
-  void move_cell(Real dt);
+  Dilation move_cell(Real dt);
   void advance_thermal(Real dt);
   void apply_initial_heating();
   void reset_energy_budget();
   void check_health(const Measurement& m, Real max_overlap_ratio, Index overlap_i, Index overlap_j);
-  void account_energy(const ContactPassTotals& totals);
+  void kick_and_account_energy(const ContactPassTotals& totals);
   void deposit_heat(const ContactRecord& c) {
     heat_deposit_[c.i] += 0.5 * c.dissipated;
     heat_deposit_[c.j] += 0.5 * c.dissipated;
@@ -185,11 +186,17 @@ class Simulation {
 
 template <class Observer>
 ContactPassTotals Simulation::step(Observer&& observe) {
+  // The list check's displacements come with the drift (infinite: no list yet).
+  Real max_displacement2 = std::numeric_limits<Real>::infinity();
   {
     auto t = timers_.time(Phase::Integrate);
-    half_kick(particles_, dt_, threads_);
-    move_cell(dt_);
-    drift(particles_, cell_, dt_, threads_);
+    // The cell first (the kick does not depend on it), then the grains in one pass.
+    const Dilation dilation = move_cell(dt_);
+    if (neighbors_.built_for(particles_))
+      max_displacement2 = kick_dilate_drift(particles_, dilation, cell_, dt_, threads_,
+                                            neighbors_.displacement_since_build(cell_, total_shear_displacement_));
+    else
+      kick_dilate_drift(particles_, dilation, cell_, dt_, threads_, NoDisplacement{});
   }
   {
     auto t = timers_.time(Phase::Neighbor);
@@ -200,7 +207,7 @@ ContactPassTotals Simulation::step(Observer&& observe) {
     if (config_.numerics.sort_every > 0 && steps_ - last_sort_step_ >= config_.numerics.sort_every) {
       sort_grains();
       rebuild_neighbors();
-    } else if (neighbors_.needs_rebuild(particles_, cell_, total_shear_displacement_, growth, threads_)) {
+    } else if (neighbors_.exceeds_skin(max_displacement2, cell_, total_shear_displacement_, growth)) {
       rebuild_neighbors();
     }
   }
@@ -246,8 +253,7 @@ ContactPassTotals Simulation::step(Observer&& observe) {
   }
   {
     auto t = timers_.time(Phase::Integrate);
-    half_kick(particles_, dt_, threads_);
-    account_energy(totals);
+    kick_and_account_energy(totals);
   }
   if (thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0) {
     auto t = timers_.time(Phase::Thermal);

@@ -25,14 +25,23 @@ void parallel_for(std::size_t n, int threads, F&& f) {
   for (std::size_t i = 0; i < n; ++i) f(i);
 }
 
-// sum_i f(i), starting from zero (T: anything with += and copy).
-template <class T, class F>
-T parallel_sum(std::size_t n, int threads, const T& zero, F&& f) {
-  T total = zero;
-  if (threads <= 1) {
-    for (std::size_t i = 0; i < n; ++i) total += f(i);
-    return total;
-  }
+// A reduction over [0, n) visited in blocks: one contiguous chunk per
+// thread, each cut into blocks of at most `block` items visited in order;
+// visit(begin, end, partial) handles one block and folds it into its
+// chunk's partial (which starts from `zero`); the partials are combined in
+// chunk order, combine(total, partial), from `zero`. With one thread the
+// result is the single chunk's partial. So a grain loop can run several
+// short passes over a block that stays in L1 (each pass a plain loop that
+// vectorizes) and still reduce deterministically.
+template <class T, class Visit, class Combine>
+T parallel_reduce_blocks(std::size_t n, int threads, std::size_t block, const T& zero, Visit&& visit,
+                         Combine&& combine) {
+  auto run_chunk = [&](std::size_t begin, std::size_t end) {
+    T partial = zero;
+    for (std::size_t b = begin; b < end; b += block) visit(b, std::min(end, b + block), partial);
+    return partial;
+  };
+  if (threads <= 1) return run_chunk(0, n);
   const auto chunks = static_cast<std::size_t>(threads);
   // Partial sums on the stack for usual thread counts: no allocation per step.
   constexpr std::size_t kOnStack = 16;
@@ -43,16 +52,28 @@ T parallel_sum(std::size_t n, int threads, const T& zero, F&& f) {
     on_heap.assign(chunks, zero);
     partial = on_heap.data();
   }
-  std::fill_n(partial, chunks, zero);
 #pragma omp parallel num_threads(threads)
   {
-    // Every chunk is summed even if OpenMP gave fewer threads than asked for.
+    // Every chunk runs even if OpenMP gave fewer threads than asked for.
     const auto team = static_cast<std::size_t>(omp_get_num_threads());
     for (auto k = static_cast<std::size_t>(omp_get_thread_num()); k < chunks; k += team)
-      for (std::size_t i = chunk_begin(n, chunks, k); i < chunk_begin(n, chunks, k + 1); ++i) partial[k] += f(i);
+      partial[k] = run_chunk(chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1));
   }
-  for (std::size_t k = 0; k < chunks; ++k) total += partial[k];
+  T total = zero;
+  for (std::size_t k = 0; k < chunks; ++k) combine(total, partial[k]);
   return total;
+}
+
+// sum_i f(i), starting from zero (T: anything with += and copy).
+template <class T, class F>
+T parallel_sum(std::size_t n, int threads, const T& zero, F&& f) {
+  const std::size_t whole_chunk = n > 0 ? n : 1;
+  return parallel_reduce_blocks(
+      n, threads, whole_chunk, zero,
+      [&](std::size_t begin, std::size_t end, T& partial) {
+        for (std::size_t i = begin; i < end; ++i) partial += f(i);
+      },
+      [](T& total, const T& partial) { total += partial; });
 }
 
 }  // namespace granheat

@@ -25,6 +25,31 @@
 
 namespace granheat {
 
+// The peculiar displacement of each grain since the list was built, squared:
+// what needs_rebuild bounds (the motion that can close a listed pair's gap),
+// for a caller that visits the grains anyway (kick_dilate_drift fuses it
+// into the drift). Holds pointers into the list: valid until its next build.
+class DisplacementSinceBuild {
+ public:
+  // x: grain i's position now (its three components).
+  [[nodiscard]] Real squared(std::size_t i, const Real* x) const {
+    const Vec3 a(x0_[3 * i], x0_[3 * i + 1], x0_[3 * i + 2]);
+    Vec3 d = cell_.nearest_image(a, Vec3(x[0], x[1], x[2])).branch;
+    d.x() -= shear_ * (a.y() * inverse_height_at_build_ - 0.5) + strain_x_ * a.x();
+    d.y() -= strain_y_ * a.y();
+    d.z() -= strain_z_ * a.z();
+    return d.x() * d.x() + d.y() * d.y() + d.z() * d.z();
+  }
+
+ private:
+  friend class NeighborList;
+  LeesEdwardsCell cell_;      // the cell now
+  const Real* x0_ = nullptr;  // positions at the build
+  Real shear_ = 0.0;          // shear displacement since the build
+  Real inverse_height_at_build_ = 1.0;
+  Real strain_x_ = 0.0, strain_y_ = 0.0, strain_z_ = 0.0;  // L / L_build - 1
+};
+
 class NeighborList {
  public:
   NeighborList() = default;
@@ -39,6 +64,17 @@ class NeighborList {
   // expansion; max_growth() measures it).
   [[nodiscard]] bool needs_rebuild(const Particles& particles, const LeesEdwardsCell& cell,
                                    Real total_shear_displacement, Real growth = 0.0, int threads = 1) const;
+  // The same check in two parts, for a caller that visits the grains anyway:
+  // when built_for(particles), the largest displacement_since_build(...)
+  // .squared over the grains decides, with exceeds_skin (which is
+  // needs_rebuild given that maximum).
+  [[nodiscard]] bool built_for(const Particles& particles) const {
+    return position_at_build_.size() == particles.size();
+  }
+  [[nodiscard]] DisplacementSinceBuild displacement_since_build(const LeesEdwardsCell& cell,
+                                                                Real total_shear_displacement) const;
+  [[nodiscard]] bool exceeds_skin(Real max_displacement2, const LeesEdwardsCell& cell, Real total_shear_displacement,
+                                  Real growth = 0.0) const;
   [[nodiscard]] Real max_growth(const Particles& particles) const;
   // Records the shear displacement at build time (call right after build).
   void set_reference_shear(Real total_shear_displacement) { shear_at_build_ = total_shear_displacement; }
