@@ -44,10 +44,18 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_CXX_COMPILER_ID
   set(GRANHEAT_SIMD_X86 ON)
 endif()
 if(GRANHEAT_SIMD_X86)
+  # GCC's generic tuning emulates AVX-512 gathers with scalar loads; the pair
+  # geometry (contact_laws_body.hpp) gathers the grains of 8 pairs per vector,
+  # and the hardware gathers measured 2-3 % faster per step on the bench.
+  set(GRANHEAT_AVX512_FLAGS -mavx2 -mfma -mavx512f -mavx512dq -mavx512vl -mavx512bw -mprefer-vector-width=512
+    -ffp-contract=off)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    list(APPEND GRANHEAT_AVX512_FLAGS -mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather)
+  endif()
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
     PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp
-    PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512dq;-mavx512vl;-mavx512bw;-mprefer-vector-width=512;-ffp-contract=off")
+    PROPERTIES COMPILE_OPTIONS "${GRANHEAT_AVX512_FLAGS}")
 else()
   list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
     ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp)

@@ -106,6 +106,43 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
   }
 }
 
+// LeesEdwardsCell::nearest_integer (a copy: nothing out of line is shared
+// between the instruction sets).
+[[gnu::always_inline]] inline Real nearest_integer(Real v) {
+  constexpr Real kShift = 0x1.8p52;
+  return (v + kShift) - kShift;
+}
+
+void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b) {
+  const Real* x = in.position;
+  const Real* diameter = in.diameter;
+  const Index* first = in.first;
+  const Index* second = in.second;
+  const Real lx = in.length[0], ly = in.length[1], lz = in.length[2];
+  const Real inv_lx = in.inverse_length[0], inv_ly = in.inverse_length[1], inv_lz = in.inverse_length[2];
+  const Real offset = in.shear_offset;
+#pragma omp simd
+  for (std::size_t q = 0; q < pairs; ++q) {
+    const Index i = first[q], j = second[q];
+    Real dx = x[3 * j] - x[3 * i];
+    Real dy = x[3 * j + 1] - x[3 * i + 1];
+    Real dz = x[3 * j + 2] - x[3 * i + 2];
+    const Real k = -nearest_integer(dy * inv_ly);
+    dy += k * ly;
+    dx += k * offset;
+    dx -= lx * nearest_integer(dx * inv_lx);
+    dz -= lz * nearest_integer(dz * inv_lz);
+    const Real dist2 = (dx * dx + dy * dy) + dz * dz;  // as Eigen's squaredNorm
+    const Real reach = 0.5 * diameter[i] + 0.5 * diameter[j];
+    b.pair_rx[q] = dx;
+    b.pair_ry[q] = dy;
+    b.pair_rz[q] = dz;
+    b.pair_dist2[q] = dist2;
+    b.pair_image_y[q] = std::abs(k) < 1e9 ? static_cast<int>(k) : 0;  // k is NaN only for a blown-up grain
+    b.pair_touching[q] = dist2 < reach * reach ? 1 : 0;
+  }
+}
+
 template <int Flags>
 constexpr ContactLawsKernel kernel_for() {
   return &contact_laws<(Flags & 1) != 0, (Flags & 2) != 0, (Flags & 4) != 0, (Flags & 8) != 0>;
@@ -117,6 +154,8 @@ constexpr auto make_table(std::integer_sequence<int, F...> /*unused*/) {
 }
 
 }  // namespace
+
+PairGeometryKernel pair_geometry_kernel() { return &pair_geometry; }
 
 // The 16 kernels of this instruction set, indexed by LawFlags::index().
 const ContactLawsKernel* kernel_table() {

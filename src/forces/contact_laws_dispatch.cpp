@@ -10,14 +10,17 @@ namespace granheat {
 namespace detail {
 namespace simd_generic {
 const ContactLawsKernel* kernel_table();
-}
+PairGeometryKernel pair_geometry_kernel();
+}  // namespace simd_generic
 #if GRANHEAT_SIMD_X86
 namespace simd_avx2 {
 const ContactLawsKernel* kernel_table();
-}
+PairGeometryKernel pair_geometry_kernel();
+}  // namespace simd_avx2
 namespace simd_avx512 {
 const ContactLawsKernel* kernel_table();
-}
+PairGeometryKernel pair_geometry_kernel();
+}  // namespace simd_avx512
 #endif
 }  // namespace detail
 
@@ -27,6 +30,7 @@ struct SimdKernel {
   const char* name;
   // cppcheck-suppress unusedStructMember ; read through current().table() (a false positive)
   const detail::ContactLawsKernel* (*table)();
+  detail::PairGeometryKernel (*geometry)();
   bool (*supported)();
 };
 
@@ -43,10 +47,10 @@ bool always() { return true; }
 
 // Narrowest first.
 const SimdKernel kKernels[] = {
-    {"generic", &detail::simd_generic::kernel_table, &always},
+    {"generic", &detail::simd_generic::kernel_table, &detail::simd_generic::pair_geometry_kernel, &always},
 #if GRANHEAT_SIMD_X86
-    {"avx2", &detail::simd_avx2::kernel_table, &avx2_supported},
-    {"avx512", &detail::simd_avx512::kernel_table, &avx512_supported},
+    {"avx2", &detail::simd_avx2::kernel_table, &detail::simd_avx2::pair_geometry_kernel, &avx2_supported},
+    {"avx512", &detail::simd_avx512::kernel_table, &detail::simd_avx512::pair_geometry_kernel, &avx512_supported},
 #endif
 };
 
@@ -90,6 +94,7 @@ const SimdKernel& current() {
 }  // namespace
 
 detail::ContactLawsKernel detail::contact_laws_kernel(LawFlags flags) { return current().table()[flags.index()]; }
+detail::PairGeometryKernel detail::pair_geometry_kernel() { return current().geometry(); }
 
 std::vector<std::string> available_simd_kernels() {
   std::vector<std::string> names;

@@ -28,6 +28,9 @@ class LeesEdwardsCell {
       : length_(std::move(lengths)), inverse_length_(length_.cwiseInverse()), shear_rate_(shear_rate) {}
 
   [[nodiscard]] const Vec3& lengths() const { return length_; }
+  [[nodiscard]] const Vec3& inverse_lengths() const {
+    return inverse_length_;
+  }  // 1 / lengths(), as the images use them
   [[nodiscard]] Real volume() const { return length_.prod(); }
   [[nodiscard]] Real shear_offset() const { return shear_offset_; }
   [[nodiscard]] Real shear_rate() const { return shear_rate_; }

@@ -102,6 +102,24 @@ using ContactLawsKernel = void (*)(const ContactModel& model, const LawInputs& i
 // The kernel of the selected instruction set for these flags.
 ContactLawsKernel contact_laws_kernel(LawFlags flags);
 
+// Stage 1's geometry (contact_pass.hpp, gather_touching), compiled per
+// instruction set like the laws: for every listed pair q of a block, the
+// nearest Lees-Edwards image of j seen from i (the arithmetic of
+// LeesEdwardsCell::nearest_image), its squared distance and whether the
+// grains touch, into b.pair_*; one pair per lane, the grains' numbers
+// gathered from the arrays.
+struct PairGeometryInputs {
+  const Real* position = nullptr;  // 3 per grain
+  const Real* diameter = nullptr;
+  const Index* first = nullptr;  // the pairs of the block (i < j)
+  const Index* second = nullptr;
+  Real length[3] = {1.0, 1.0, 1.0};
+  Real inverse_length[3] = {1.0, 1.0, 1.0};  // 1 / length, as the cell keeps them
+  Real shear_offset = 0.0;
+};
+using PairGeometryKernel = void (*)(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b);
+PairGeometryKernel pair_geometry_kernel();
+
 }  // namespace detail
 
 // The instruction sets whose kernels this CPU runs ("generic" first), the

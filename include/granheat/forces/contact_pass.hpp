@@ -109,31 +109,25 @@ namespace detail {
 // b.touching (the compaction is a separate tiny loop: with it in the same
 // loop, every store would wait for the previous pair's distance test). The
 // history of a pair that has separated is reset.
-[[gnu::noinline]] inline void gather_touching(const Particles& p, const LeesEdwardsCell& cell_in, ContactTable& table,
-                                              std::size_t begin, std::size_t end, ContactBlock& b) {
-  // A local copy: the stores into b cannot alias it, so its lengths stay in registers.
-  const LeesEdwardsCell cell = cell_in;  // NOLINT(performance-unnecessary-copy-initialization)
-  const Vec3* x = p.position.data();
-  const Real* diameter = p.diameter.data();
-  const Index* first = table.first.data();
-  const Index* second = table.second.data();
-  const Real* radius = table.contact_radius.data();
+[[gnu::noinline]] inline void gather_touching(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                              std::size_t begin, std::size_t end, PairGeometryKernel geometry,
+                                              ContactBlock& b) {
+  PairGeometryInputs in;
+  in.position = p.position.data()->data();
+  in.diameter = p.diameter.data();
+  in.first = table.first.data() + begin;
+  in.second = table.second.data() + begin;
+  for (int axis = 0; axis < 3; ++axis) {
+    in.length[axis] = cell.lengths()[axis];
+    in.inverse_length[axis] = cell.inverse_lengths()[axis];
+  }
+  in.shear_offset = cell.shear_offset();
   const std::size_t pairs = end - begin;
+  geometry(in, pairs, b);
+  const Real* radius = table.contact_radius.data() + begin;
   for (std::size_t q = 0; q < pairs; ++q) {
-    const std::size_t c = begin + q;
-    const Index i = first[c], j = second[c];
-    const PairImage img = cell.nearest_image(x[i], x[j]);
-    const Real dist2 = img.branch.squaredNorm();
-    const Real reach = 0.5 * diameter[i] + 0.5 * diameter[j];
-    const bool touching = dist2 < reach * reach;
-    b.pair_rx[q] = img.branch.x();
-    b.pair_ry[q] = img.branch.y();
-    b.pair_rz[q] = img.branch.z();
-    b.pair_dist2[q] = dist2;
-    b.pair_image_y[q] = img.image_y;
-    b.pair_touching[q] = touching ? 1 : 0;
     // Rarely taken (a pair that separated this step): history is zero once reset.
-    if (static_cast<int>(!touching) & static_cast<int>(radius[c] != 0.0)) table.reset_history(c);
+    if (static_cast<int>(b.pair_touching[q] == 0) & static_cast<int>(radius[q] != 0.0)) table.reset_history(begin + q);
   }
   std::size_t m = 0;
   for (std::size_t q = 0; q < pairs; ++q) {
@@ -219,9 +213,10 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
       in.uniform_conductivity = ks[0];
   }
   const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kConductance, kEnergy});
+  const PairGeometryKernel geometry = pair_geometry_kernel();
   ContactBlock b;
   for (std::size_t block = begin; block < end; block += kContactBlock) {
-    gather_touching(p, cell, table, block, std::min(end, block + kContactBlock), b);
+    gather_touching(p, cell, table, block, std::min(end, block + kContactBlock), geometry, b);
     gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
