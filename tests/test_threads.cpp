@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "thermal_support.hpp"
@@ -90,14 +91,17 @@ TEST(ThreadedContactPass, EqualsTheSerialPassOnEveryThreadCount) {
   }
   const Real f_scale = max_abs(ref.force), t_scale = max_abs(ref.torque);
 
-  for (int threads : {1, 2, 3, 7}) {
-    SCOPED_TRACE("threads " + std::to_string(threads));
+  // The uniform conductivity found by the pass, or given by the caller (as Simulation does).
+  for (const auto& [threads, given] : {std::pair(1, false), std::pair(2, false), std::pair(3, false),
+                                       std::pair(7, false), std::pair(1, true), std::pair(2, true)}) {
+    SCOPED_TRACE("threads " + std::to_string(threads) + (given ? ", conductivity given" : ""));
     Particles p = sim.particles();
     ContactTable table = sim.contacts();
     ThreadedContactPass pass;
     ThreadedPassRequest request;
     request.threads = threads;
     request.conduction = {th.theta.data(), th.gradient.data(), th.fields(), th.grains};
+    if (given) request.conduction.uniform_conductivity = uniform_conductivity(p.conductivity);
     std::vector<Real> heat_sums, deposit(n, 0.0);
     ThermalNetwork net;
     request.heat_sums = &heat_sums;
@@ -161,6 +165,14 @@ void expect_same_temperatures(const ThermalState& a, const ThermalState& b, Real
   }
   ASSERT_GT(scale, 0.0);
   EXPECT_LE(diff, tolerance * scale);
+}
+
+TEST(FusedConduction, UniformConductivityIsTheCommonValueOrMinusOne) {
+  EXPECT_EQ(uniform_conductivity({}), -1.0);
+  EXPECT_EQ(uniform_conductivity({2.5, 2.5, 2.5}), 2.5);
+  EXPECT_EQ(uniform_conductivity({0.0, 0.0}), 0.0);  // insulating grains: uniform, zero conductances
+  EXPECT_EQ(uniform_conductivity({2.5, 2.5, 2.5000000001}), -1.0);
+  EXPECT_EQ(uniform_conductivity({1.0, 3.0, 1.0}), -1.0);
 }
 
 TEST(FusedConduction, EqualsTheNetworkPathOfTheExplicitIntegrator) {

@@ -101,6 +101,7 @@ void Simulation::init_thermal() {
   explicit_integrator_ = dynamic_cast<ExplicitThermalIntegrator*>(thermal_integrator_.get());
   peculiar_velocity_.resize(n);
   heat_deposit_.assign(n, 0.0);
+  uniform_conductivity_ = uniform_conductivity(particles_.conductivity);  // ks never changes (a sort permutes it)
   if (config_.material.thermal_expansion != 0.0) reference_diameter_ = particles_.diameter;
 }
 

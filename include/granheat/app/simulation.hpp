@@ -172,6 +172,7 @@ class Simulation {
   int threads_ = 1;
   bool fused_flows_ = false;              // the last pass accumulated heat_sums_ for the thermal step
   std::vector<Real> heat_sums_;           // fused conduction: inflows and sum_c H_c (HeatSums layout)
+  Real uniform_conductivity_ = -1.0;      // uniform_conductivity(particles_.conductivity), fixed for the run
   std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
   std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
   std::vector<Real> reference_diameter_;  // thermal expansion: diameters at the initial temperature
@@ -241,7 +242,8 @@ ContactPassTotals Simulation::step(Observer&& observe) {
       fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&
                      thermal_.fields() <= detail::kMaxFusedFields;
       if (fused_flows_) {
-        request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains};
+        request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains,
+                              uniform_conductivity_};
         request.heat_sums = &heat_sums_;
       }
       const bool record = thermal_step && !fused_flows_;

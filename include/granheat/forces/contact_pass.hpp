@@ -12,8 +12,10 @@
 // NoObserver when nothing is measured (it compiles away).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "granheat/cell/lees_edwards_cell.hpp"
 #include "granheat/contact/conduction.hpp"
@@ -69,7 +71,16 @@ struct ConductionInPass {
   const Vec3* gradient = nullptr;  // G_f
   std::size_t fields = 0;          // at most detail::kMaxFusedFields
   std::size_t grains = 0;
+  // uniform_conductivity(p.conductivity), when the caller knows it (the
+  // conductivities do not change during a run); NaN: the pass finds out.
+  Real uniform_conductivity = std::numeric_limits<Real>::quiet_NaN();
 };
+
+// The conductivity every grain has, or -1 when they differ (or there are none).
+[[nodiscard]] inline Real uniform_conductivity(const std::vector<Real>& ks) {
+  if (ks.empty() || !std::all_of(ks.begin(), ks.end(), [&](Real k) { return k == ks[0]; })) return -1.0;
+  return ks[0];
+}
 
 // Layout of the fused sums ("HeatSums"): grain i's numbers together, from
 // i * stride on, stride = fields + 1:
@@ -207,11 +218,9 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   for (int axis = 0; axis < 3; ++axis) in.strain_rate[axis] = strain_rate[axis];
   in.image_velocity = cell.image_velocity();
   in.dt = dt;
-  if constexpr (kConductance) {
-    const Real* ks = p.conductivity.data();
-    if (p.size() > 0 && std::all_of(ks, ks + p.size(), [&](Real k) { return k == ks[0]; }))
-      in.uniform_conductivity = ks[0];
-  }
+  if constexpr (kConductance)
+    in.uniform_conductivity =
+        std::isnan(heat.uniform_conductivity) ? uniform_conductivity(p.conductivity) : heat.uniform_conductivity;
   const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kConductance, kEnergy});
   const PairGeometryKernel geometry = pair_geometry_kernel();
   ContactBlock b;
