@@ -117,32 +117,42 @@ void Simulation::apply_initial_heating() {
   }
 }
 
-void Simulation::kick_and_account_energy(const ContactPassTotals& totals) {
+Real Simulation::kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal) {
   // Power of the cell on the grains (see simulation.hpp), evaluated at the
   // end of the step and integrated with the trapezoidal rule; its grain sums
-  // in the same pass as the second half kick.
+  // in the same pass as the second half kick, and the fused thermal step
+  // too when given (it reads the kicked velocities).
   const Vec3 L = cell_.lengths();
   const Real gamma_dot = phase_ == SimulationPhase::Shear ? cell_.shear_rate() : 0.0;
   const Real strain_rate_y = cell_.height_rate() / L.y();
-  // (sum_i m_i v'_x v_y, sum_i m_i v'_x (y - Ly/2))
-  const Eigen::Vector2d sums = parallel_reduce_blocks(
-      particles_.size(), threads_, detail::kGrainBlock, Eigen::Vector2d(0.0, 0.0),
-      [&](std::size_t begin, std::size_t end, Eigen::Vector2d& partial) {
+  struct Sums {
+    Eigen::Vector2d power{0.0, 0.0};                      // (sum_i m_i v'_x v_y, sum_i m_i v'_x (y - Ly/2))
+    Real stable = std::numeric_limits<Real>::infinity();  // the thermal step's bound
+  };
+  const Sums sums = parallel_reduce_blocks(
+      particles_.size(), threads_, detail::kGrainBlock, Sums{},
+      [&](std::size_t begin, std::size_t end, Sums& partial) {
         detail::kick_range(particles_, dt_, begin, end);
         for (std::size_t i = begin; i < end; ++i) {
           const Real y = particles_.position[i].y() - 0.5 * L.y();
           const Real vx = particles_.velocity[i].x() - gamma_dot * y;
-          partial += Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
+          partial.power +=
+              Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
         }
+        if (thermal) partial.stable = std::min(partial.stable, thermal->range(begin, end));
       },
-      [](Eigen::Vector2d& total, const Eigen::Vector2d& partial) { total += partial; });
-  const Real kinetic_xy = sums[0], moment = sums[1];
+      [](Sums& total, const Sums& partial) {
+        total.power += partial.power;
+        total.stable = std::min(total.stable, partial.stable);
+      });
+  const Real kinetic_xy = sums.power[0], moment = sums.power[1];
   const Real power = -gamma_dot * (totals.virial_xy + kinetic_xy) - strain_rate_y * totals.virial_yy -
                      gamma_dot * strain_rate_y * moment;
   if (has_last_power_) external_work_ += 0.5 * dt_ * (power + last_power_);
   last_power_ = power;
   has_last_power_ = true;
   heat_generated_ += totals.dissipated;
+  return sums.stable;
 }
 
 void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator) {
@@ -151,7 +161,7 @@ void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integ
   explicit_integrator_ = dynamic_cast<ExplicitThermalIntegrator*>(thermal_integrator_.get());
 }
 
-void Simulation::advance_thermal(Real dt) {
+void Simulation::prepare_thermal_step(Real dt) {
   const HeatingConfig& h = config_.heating;
   const std::size_t n = particles_.size();
   if (h.shear_heating || h.slab_power > 0) {
@@ -193,12 +203,22 @@ void Simulation::advance_thermal(Real dt) {
     thermal_.ambient_temperature =
         config_.thermal.ambient_temperature +
         h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ / h.ambient_cycle_period);
+}
+
+void Simulation::advance_thermal(Real dt) {
+  prepare_thermal_step(dt);
   // Fused: one Euler step with the inflows of the last pass, unless the step
-  // needs sub-cycling; otherwise the integrator over the network, with the
-  // peculiar velocities v'_i (the fused step forms them on the fly).
-  const MeanFlowMotion motion{particles_.velocity.data(), cell_.shear_rate(), 0.5 * cell_.lengths().y()};
-  if (!(fused_flows_ &&
-        explicit_integrator_->advance_with_flows(thermal_, heat_sums_, particles_.position, motion, dt, threads_))) {
+  // needs sub-cycling (then the network path of finish_thermal_step).
+  const bool stepped = fused_flows_ && explicit_integrator_->advance_with_flows(
+                                           thermal_, heat_sums_, particles_.position, mean_flow_motion(), dt, threads_);
+  finish_thermal_step(dt, stepped);
+}
+
+void Simulation::finish_thermal_step(Real dt, bool stepped) {
+  const std::size_t n = particles_.size();
+  // Unless the fused step was taken: the integrator over the network, with
+  // the peculiar velocities v'_i (the fused step forms them on the fly).
+  if (!stepped) {
     parallel_for(particles_.size(), threads_, [&](std::size_t i) {
       peculiar_velocity_[i] = particles_.velocity[i];
       peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());

@@ -54,26 +54,11 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
   record(n, stable);
 }
 
-namespace {
-
-// What one fused explicit step reads and writes, as plain arrays.
-struct FusedStep {
-  const Real* sums;  // HeatSums layout: [i * stride + f] inflow of field f, [i * stride + fields] sum_c H_c
-  std::size_t stride, fields, grains;
-  const Real *capacity, *source, *ambient;
-  const char* fixed;
-  const Real* x;         // positions, x y z per grain
-  const Real* v;         // lab-frame velocities, x y z per grain
-  const Real* gradient;  // G_f, x y z per field
-  const Real* theta;     // field-major
-  Real* next;            // the new theta, field-major
-  Real t_ambient, shear_rate, mid_height, dt;
-};
-
 // Grains [lo, hi): the new theta into s.next, and the smallest Gershgorin
 // bound. (Limited by memory traffic, not arithmetic: AVX-512 clones of it
 // measured no faster.)
-Real fused_step_range(const FusedStep& s, std::size_t lo, std::size_t hi) {
+Real FusedThermalStep::range(std::size_t lo, std::size_t hi) const {
+  const FusedThermalStep& s = *this;
   constexpr Real kNone = std::numeric_limits<Real>::infinity();
   const std::size_t stride = s.stride, fields = s.fields;
   Real stable = kNone;
@@ -102,7 +87,38 @@ Real fused_step_range(const FusedStep& s, std::size_t lo, std::size_t hi) {
   return stable;
 }
 
-}  // namespace
+FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
+                                                             const std::vector<Vec3>& x, const MeanFlowMotion& motion,
+                                                             Real dt) {
+  // The rates are those of conduction_rates + add_advection (h_i = 0 adds
+  // nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
+  rate_.resize(s.theta.size());
+  static_assert(sizeof(Vec3) == 3 * sizeof(Real));
+  return FusedThermalStep{heat_sums.data(),
+                          heat_sums_stride(s.fields()),
+                          s.fields(),
+                          s.grains,
+                          s.capacity.data(),
+                          s.source.data(),
+                          s.ambient_conductance.data(),
+                          s.fixed.data(),
+                          x.data()->data(),
+                          motion.velocity->data(),
+                          s.gradient.data()->data(),
+                          s.theta.data(),
+                          rate_.data(),
+                          s.ambient_temperature,
+                          motion.shear_rate,
+                          motion.mid_height,
+                          dt};
+}
+
+bool ExplicitThermalIntegrator::finish_fused_step(ThermalState& s, Real stable, Real dt) {
+  if (substeps(stable, dt) != 1) return false;
+  s.theta.swap(rate_);
+  record(1, stable);
+  return true;
+}
 
 bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& heat_sums,
                                                    const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt,
@@ -110,41 +126,19 @@ bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::v
   // One branch-free pass over the grains computes the new theta into scratch
   // and the Gershgorin bound min C_i / (sum_c H_c + h_i) (as
   // explicit_stable_step); the new values replace theta only when the step
-  // is stable. The rates are those of conduction_rates + add_advection
-  // (h_i = 0 adds nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
+  // is stable.
+  const FusedThermalStep step = begin_fused_step(s, heat_sums, x, motion, dt);
   const std::size_t n = s.grains;
-  rate_.resize(s.theta.size());
-  static_assert(sizeof(Vec3) == 3 * sizeof(Real));
-  const FusedStep step{heat_sums.data(),
-                       heat_sums_stride(s.fields()),
-                       s.fields(),
-                       n,
-                       s.capacity.data(),
-                       s.source.data(),
-                       s.ambient_conductance.data(),
-                       s.fixed.data(),
-                       x.data()->data(),
-                       motion.velocity->data(),
-                       s.gradient.data()->data(),
-                       s.theta.data(),
-                       rate_.data(),
-                       s.ambient_temperature,
-                       motion.shear_rate,
-                       motion.mid_height,
-                       dt};
   Real stable = std::numeric_limits<Real>::infinity();
   if (threads > 1) {
     const auto chunks = static_cast<std::size_t>(threads);
 #pragma omp parallel for schedule(static) num_threads(threads) reduction(min : stable)
     for (std::size_t k = 0; k < chunks; ++k)
-      stable = std::min(stable, fused_step_range(step, chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1)));
+      stable = std::min(stable, step.range(chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1)));
   } else {
-    stable = fused_step_range(step, 0, n);
+    stable = step.range(0, n);
   }
-  if (substeps(stable, dt) != 1) return false;
-  s.theta.swap(rate_);
-  record(1, stable);
-  return true;
+  return finish_fused_step(s, stable, dt);
 }
 
 std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& c) {

@@ -18,6 +18,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <type_traits>
 
 #include "granheat/app/simulation_phase.hpp"
@@ -132,11 +133,20 @@ class Simulation {
   void init();
   void init_thermal();
   Dilation move_cell(Real dt);
+  // The thermal step: prepare (sources, ambient), the fused step or the
+  // network integrator, finish (fallback, expansion); advance_thermal does
+  // all three, step() folds the fused step into the second kick's pass.
   void advance_thermal(Real dt);
+  void prepare_thermal_step(Real dt);
+  void finish_thermal_step(Real dt, bool stepped);
+  [[nodiscard]] MeanFlowMotion mean_flow_motion() const {
+    return {particles_.velocity.data(), cell_.shear_rate(), 0.5 * cell_.lengths().y()};
+  }
   void apply_initial_heating();
   void reset_energy_budget();
   void check_health(const Measurement& m, Real max_overlap_ratio, Index overlap_i, Index overlap_j);
-  void kick_and_account_energy(const ContactPassTotals& totals);
+  // Returns the thermal step's smallest bound (infinite without one).
+  Real kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal);
   void deposit_heat(const ContactRecord& c) {
     heat_deposit_[c.i] += 0.5 * c.dissipated;
     heat_deposit_[c.j] += 0.5 * c.dissipated;
@@ -253,13 +263,32 @@ ContactPassTotals Simulation::step(Observer&& observe) {
       network_current_ = record;
     }
   }
-  {
-    auto t = timers_.time(Phase::Integrate);
-    kick_and_account_energy(totals);
-  }
-  if (thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0) {
+  const Real thermal_dt = dt_ * static_cast<Real>(config_.thermal.solve_every);
+  if (thermal_step && fused_flows_) {
+    // The fused thermal step rides on the second kick's pass over the grains.
+    std::optional<FusedThermalStep> fused;
+    {
+      auto t = timers_.time(Phase::Thermal);
+      prepare_thermal_step(thermal_dt);
+      fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
+                                                     thermal_dt);
+    }
+    Real stable = 0.0;
+    {
+      auto t = timers_.time(Phase::Integrate);
+      stable = kick_and_account_energy(totals, &*fused);
+    }
     auto t = timers_.time(Phase::Thermal);
-    advance_thermal(dt_ * static_cast<Real>(config_.thermal.solve_every));
+    finish_thermal_step(thermal_dt, explicit_integrator_->finish_fused_step(thermal_, stable, thermal_dt));
+  } else {
+    {
+      auto t = timers_.time(Phase::Integrate);
+      kick_and_account_energy(totals, nullptr);
+    }
+    if (thermal_step) {
+      auto t = timers_.time(Phase::Thermal);
+      advance_thermal(thermal_dt);
+    }
   }
   last_sigma_yy_ = totals.virial_yy / cell_.volume();
   last_pressure_ = totals.virial_trace / (3.0 * cell_.volume());

@@ -61,6 +61,24 @@ struct MeanFlowMotion {
   Real mid_height = 0.0;  // Ly / 2
 };
 
+// One fused explicit step (ExplicitThermalIntegrator::advance_with_flows) as
+// plain arrays, for a caller that visits the grains anyway: range() computes
+// the new theta of a range of grains into scratch (independent per grain)
+// and returns the range's smallest stability bound.
+struct FusedThermalStep {
+  const Real* sums;  // HeatSums layout: [i * stride + f] inflow of field f, [i * stride + fields] sum_c H_c
+  std::size_t stride, fields, grains;
+  const Real *capacity, *source, *ambient;
+  const char* fixed;
+  const Real* x;         // positions, x y z per grain
+  const Real* v;         // lab-frame velocities, x y z per grain
+  const Real* gradient;  // G_f, x y z per field
+  const Real* theta;     // field-major
+  Real* next;            // the new theta, field-major
+  Real t_ambient, shear_rate, mid_height, dt;
+  [[nodiscard]] Real range(std::size_t lo, std::size_t hi) const;
+};
+
 class ExplicitThermalIntegrator final : public ThermalIntegrator {
  public:
   explicit ExplicitThermalIntegrator(long fixed_substeps = 0) : fixed_substeps_(fixed_substeps) {}
@@ -76,6 +94,13 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   // result for any count: a minimum and independent updates per grain).
   bool advance_with_flows(ThermalState& s, const std::vector<Real>& heat_sums, const std::vector<Vec3>& x,
                           const MeanFlowMotion& motion, Real dt, int threads = 1);
+  // advance_with_flows in parts, for a caller that runs FusedThermalStep::range
+  // over all grains in its own pass (Simulation: with the second kick), then
+  // calls finish_fused_step with the smallest bound: false, and nothing
+  // changed, when the step needs sub-cycling. The arrays must not move in between.
+  [[nodiscard]] FusedThermalStep begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
+                                                  const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt);
+  bool finish_fused_step(ThermalState& s, Real stable, Real dt);
 
  private:
   // Sub-steps for dt at the stability bound `stable` (throws for a fixed
