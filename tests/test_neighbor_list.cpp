@@ -243,6 +243,8 @@ TEST(NeighborList, FusedFirstHalfStepIsKickDilateDriftAndTheRebuildCheck) {
         Vec3 L = fused_cell.lengths();
         if (dilating) L.y() *= 1.0 + 0.01 * (step % 2 == 0 ? 1.0 : -0.7);
         total_shear += fused_cell.shear_rate() * L.y() * dt;
+        fused.force = separate.force;  // what a contact pass would have accumulated
+        fused.torque = separate.torque;
         const std::vector<Vec3> before = separate.position;
         half_kick(separate, dt);
         dilate(separate, separate_cell, L);
@@ -260,6 +262,8 @@ TEST(NeighborList, FusedFirstHalfStepIsKickDilateDriftAndTheRebuildCheck) {
             ASSERT_EQ(fused.position[i][a], separate.position[i][a]) << "grain " << i << " step " << step;
             ASSERT_EQ(fused.velocity[i][a], separate.velocity[i][a]) << "grain " << i << " step " << step;
             ASSERT_EQ(fused.angular_velocity[i][a], separate.angular_velocity[i][a]) << "grain " << i;
+            ASSERT_EQ(fused.force[i][a], 0.0) << "grain " << i;  // used, and zeroed for the next pass
+            ASSERT_EQ(fused.torque[i][a], 0.0) << "grain " << i;
           }
           crossings += std::abs(separate.position[i].y() - before[i].y()) > 0.5 * L.y() ? 1 : 0;
         }

@@ -167,6 +167,65 @@ void expect_same_temperatures(const ThermalState& a, const ThermalState& b, Real
   EXPECT_LE(diff, tolerance * scale);
 }
 
+TEST(ThreadedContactPass, ReusedPassEqualsAFreshOneWhateverItWasAskedBefore) {
+  // The threads' scratch sums are zeroed by the reduction that adds them,
+  // not at the start of the next pass: a pass object used for a sequence of
+  // different requests (conduction with one or three fields, heat deposit,
+  // neither) must give the bits of a fresh object every time, and so must a
+  // caller that zeroes the forces itself (forces_zeroed).
+  const Packing& pk = sheared_packing();
+  Simulation sim = moving(pk, moving_config(1));
+  const Real dt = sim.time_step();
+  const ThermalState& th = sim.thermal();
+  const std::size_t n = sim.particles().size();
+  struct Ask {
+    std::size_t fields;
+    bool deposit, zeroed;
+  };
+  const std::vector<Ask> sequence = {{3, true, false},  {0, false, false}, {1, false, true}, {0, true, true},
+                                     {3, false, false}, {3, true, true},   {1, true, false}};
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    ThreadedContactPass reused;
+    for (std::size_t step = 0; step < sequence.size(); ++step) {
+      SCOPED_TRACE("request " + std::to_string(step));
+      const Ask& ask = sequence[step];
+      auto run = [&](ThreadedContactPass& pass, std::vector<Real>& heat_sums, std::vector<Real>& deposit) {
+        Particles p = sim.particles();
+        ContactTable table = sim.contacts();
+        ThreadedPassRequest request;
+        request.threads = threads;
+        if (ask.fields > 0) {
+          request.conduction = {th.theta.data(), th.gradient.data(), ask.fields, th.grains};
+          request.heat_sums = &heat_sums;
+        }
+        if (ask.deposit) request.heat_deposit = &deposit;
+        if (ask.zeroed) {
+          std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
+          std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+          request.forces_zeroed = true;
+        } else {  // garbage the pass must overwrite
+          std::fill(p.force.begin(), p.force.end(), Vec3::Constant(1e3));
+          std::fill(p.torque.begin(), p.torque.end(), Vec3::Constant(-1e3));
+        }
+        pass.run(p, sim.cell(), table, sim.model(), dt, request);
+        return p;
+      };
+      std::vector<Real> sums_reused, sums_fresh, deposit_reused(n, 0.0), deposit_fresh(n, 0.0);
+      ThreadedContactPass fresh;
+      const Particles a = run(reused, sums_reused, deposit_reused);
+      const Particles b = run(fresh, sums_fresh, deposit_fresh);
+      ASSERT_EQ(a.force, b.force);
+      ASSERT_EQ(a.torque, b.torque);
+      ASSERT_EQ(sums_reused, sums_fresh);
+      ASSERT_EQ(deposit_reused, deposit_fresh);
+      if (ask.deposit) {
+        EXPECT_GT(*std::max_element(deposit_fresh.begin(), deposit_fresh.end()), 0.0);
+      }
+    }
+  }
+}
+
 TEST(FusedConduction, UniformConductivityIsTheCommonValueOrMinusOne) {
   EXPECT_EQ(uniform_conductivity({}), -1.0);
   EXPECT_EQ(uniform_conductivity({2.5, 2.5, 2.5}), 2.5);

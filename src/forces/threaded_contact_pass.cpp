@@ -76,29 +76,33 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
     PassSinks out;
     SinkObserver observe{nullptr, nullptr};
     if (t == 0) {  // (the others do not touch these arrays before the barrier)
-      std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
-      std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+      if (!request.forces_zeroed) {
+        std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
+        std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+      }
       if (conduct) request.heat_sums->assign(stride * n, 0.0);
       out = {p.force.data(), p.torque.data(), conduct ? request.heat_sums->data() : nullptr};
       observe = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};
     } else {
       // The pairs are sorted by i < j: this chunk touches no grain below its
-      // first pair's i, so only [low, n) is zeroed here and added below.
+      // first pair's i, so only [low, n) is added below (and zeroed again
+      // there, so that the sums start from zero at the next pass without a
+      // pass of their own).
       const auto [begin, end] = chunk(t);
       s.low = begin < end ? static_cast<std::size_t>(table.first[begin]) : n;
-      const std::size_t low = s.low;
-      s.force.resize(n);
-      s.torque.resize(n);
-      std::fill(s.force.begin() + static_cast<std::ptrdiff_t>(low), s.force.end(), Vec3::Zero());
-      std::fill(s.torque.begin() + static_cast<std::ptrdiff_t>(low), s.torque.end(), Vec3::Zero());
-      if (conduct) {
-        s.heat_sums.resize(stride * n);
-        std::fill(s.heat_sums.begin() + static_cast<std::ptrdiff_t>(stride * low), s.heat_sums.end(), 0.0);
+      if (!s.clean) {  // first use, or a pass that did not finish
+        s.force.clear();
+        s.torque.clear();
+        s.heat_sums.clear();
+        s.deposit.clear();
       }
-      if (request.heat_deposit) {
-        s.deposit.resize(n);
-        std::fill(s.deposit.begin() + static_cast<std::ptrdiff_t>(low), s.deposit.end(), 0.0);
+      s.clean = false;
+      if (s.force.size() != n) {
+        s.force.assign(n, Vec3::Zero());
+        s.torque.assign(n, Vec3::Zero());
       }
+      if (conduct && s.heat_sums.size() != stride * n) s.heat_sums.assign(stride * n, 0.0);
+      if (request.heat_deposit && s.deposit.size() != n) s.deposit.assign(n, 0.0);
       s.network.clear();
       out = {s.force.data(), s.torque.data(), conduct ? s.heat_sums.data() : nullptr};
       observe = {request.network ? &s.network : nullptr, request.heat_deposit ? s.deposit.data() : nullptr};
@@ -123,18 +127,28 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
 #pragma omp for schedule(static)
     for (std::size_t i = low; i < n; ++i) {
       for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
-        const Scratch& s = scratch_[k];
+        Scratch& s = scratch_[k];
         if (i < s.low) continue;  // untouched by chunk k
         p.force[i] += s.force[i];
         p.torque[i] += s.torque[i];
-        if (conduct)
-          for (std::size_t c = stride * i; c < stride * (i + 1); ++c) (*request.heat_sums)[c] += s.heat_sums[c];
-        if (request.heat_deposit) (*request.heat_deposit)[i] += s.deposit[i];
+        s.force[i].setZero();
+        s.torque[i].setZero();
+        if (conduct) {
+          for (std::size_t c = stride * i; c < stride * (i + 1); ++c) {
+            (*request.heat_sums)[c] += s.heat_sums[c];
+            s.heat_sums[c] = 0.0;
+          }
+        }
+        if (request.heat_deposit) {
+          (*request.heat_deposit)[i] += s.deposit[i];
+          s.deposit[i] = 0.0;
+        }
       }
     }
   }
   ContactPassTotals totals = scratch_[0].totals;
   for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
+    scratch_[k].clean = true;  // zero again up to the grains below low, which the chunk did not touch
     totals += scratch_[k].totals;
     if (request.network) request.network->append(scratch_[k].network);
   }

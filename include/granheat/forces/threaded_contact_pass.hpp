@@ -26,11 +26,14 @@ struct ThreadedPassRequest {
   std::vector<Real>* heat_sums = nullptr;     // HeatSums layout, filled when conduction is on
   ThermalNetwork* network = nullptr;          // recorded (cleared first) when set
   std::vector<Real>* heat_deposit = nullptr;  // += dissipated / 2 per grain of each contact, when set
+  // The caller guarantees that p.force and p.torque are zero (Simulation:
+  // the first kick zeroes them once it has used them), so the pass does not.
+  bool forces_zeroed = false;
 };
 
 class ThreadedContactPass {
  public:
-  // Zeroes and accumulates p.force and p.torque; advances the contact
+  // Zeroes (unless request.forces_zeroed) and accumulates p.force and p.torque; advances the contact
   // history by one step of length dt.
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
                         Real dt, const ThreadedPassRequest& request);
@@ -42,6 +45,7 @@ class ThreadedContactPass {
     ThermalNetwork network;
     ContactPassTotals totals;
     std::size_t low = 0;  // the smallest grain index the chunk touches (its sums are [low, n))
+    bool clean = false;   // every sum above is zero (the reduction zeroes what it added)
   };
   std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
 };

@@ -21,12 +21,14 @@ inline constexpr std::size_t kGrainBlock = 256;
 
 // v += dt/2 F/m, w += dt/2 T/I for grains [begin, end). Plain components, so
 // that the loop vectorizes (two divisions per grain).
-inline void kick_range(Particles& p, Real dt, std::size_t begin, std::size_t end) {
+// ZeroForces: then set F and T to zero (kick_dilate_drift).
+template <bool ZeroForces = false>
+void kick_range(Particles& p, Real dt, std::size_t begin, std::size_t end) {
   const Real h = 0.5 * dt;
   Real* v = p.velocity.data()->data();
   Real* w = p.angular_velocity.data()->data();
-  const Real* f = p.force.data()->data();
-  const Real* t = p.torque.data()->data();
+  Real* f = p.force.data()->data();
+  Real* t = p.torque.data()->data();
   const Real* m = p.mass.data();
   const Real* inertia = p.inertia.data();
   for (std::size_t i = begin; i < end; ++i) {
@@ -34,6 +36,7 @@ inline void kick_range(Particles& p, Real dt, std::size_t begin, std::size_t end
     for (std::size_t a = 0; a < 3; ++a) {
       v[3 * i + a] += kv * f[3 * i + a];
       w[3 * i + a] += kw * t[3 * i + a];
+      if constexpr (ZeroForces) f[3 * i + a] = t[3 * i + a] = 0.0;
     }
   }
 }
@@ -111,7 +114,8 @@ struct NoDisplacement {
 // The first half of a step in one pass over the grains: half_kick, then
 // `dilation` (dilate), then drift in `cell`, with the same arithmetic as
 // those three calls in turn, block by block so that each part is a plain
-// loop over a block in L1. Returns the largest displacement.squared(i, x_i)
+// loop over a block in L1. The forces and torques, used, are left zero for
+// the contact pass to accumulate (ThreadedPassRequest::forces_zeroed). Returns the largest displacement.squared(i, x_i)
 // after the drift (NeighborList::displacement_since_build: the list check,
 // without a pass of its own).
 template <class Displacement>
@@ -124,7 +128,7 @@ Real kick_dilate_drift(Particles& p, const Dilation& dilation, const LeesEdwards
         const Displacement displacement = displacement_in;
         Real* x = p.position.data()->data();
         const Real* v = p.velocity.data()->data();
-        detail::kick_range(p, dt, begin, end);
+        detail::kick_range<true>(p, dt, begin, end);
         if (dilation.active) {
           const Real fx = dilation.scale.x(), fy = dilation.scale.y(), fz = dilation.scale.z();
           for (std::size_t i = begin; i < end; ++i) {
