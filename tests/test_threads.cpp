@@ -252,6 +252,9 @@ TEST(FusedConduction, EqualsTheNetworkPathOfTheExplicitIntegrator) {
   expect_same_temperatures(fused.thermal(), network.thermal(), 1e-13);
   EXPECT_EQ(fused.thermal_integrator()->stats().calls, 200);
   EXPECT_EQ(fused.thermal_integrator()->stats().max_substeps, 1);
+  // Every step by the fused flows: none fell back to the network (which would
+  // hide wrong inflows, e.g. sums carried over from the previous pass).
+  EXPECT_EQ(fused.thermal_integrator()->stats().fused_steps, 200);
 }
 
 TEST(FusedConduction, FallsBackToTheNetworkWhenTheStepNeedsSubcycling) {
@@ -269,6 +272,7 @@ TEST(FusedConduction, FallsBackToTheNetworkWhenTheStepNeedsSubcycling) {
     network.step();
   }
   EXPECT_GT(fused.thermal_integrator()->stats().max_substeps, 1);
+  EXPECT_LT(fused.thermal_integrator()->stats().fused_steps, 50);
   EXPECT_EQ(fused.thermal_integrator()->stats().steps, network.thermal_integrator()->stats().steps);
   expect_same_temperatures(fused.thermal(), network.thermal(), 1e-13);
 }

@@ -169,6 +169,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
                   st.calls, st.steps, st.rhs_evaluations, st.jacobian_evaluations);
     if (st.max_substeps > 0)
       log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps, st.min_stable_step);
+    if (st.fused_steps > 0) log << format(", %ld calls fused with the contact pass", st.fused_steps);
     log << "\n";
   }
   const double total = sim.timers().total();

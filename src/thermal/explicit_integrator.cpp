@@ -117,6 +117,7 @@ bool ExplicitThermalIntegrator::finish_fused_step(ThermalState& s, Real stable, 
   if (substeps(stable, dt) != 1) return false;
   s.theta.swap(rate_);
   record(1, stable);
+  ++stats_.fused_steps;
   return true;
 }
 

@@ -33,6 +33,7 @@ struct ThermalStats {
   long jacobian_evaluations = 0;
   long max_substeps = 0;     // explicit: largest sub-cycling factor used
   Real min_stable_step = 0;  // explicit: smallest Gershgorin bound met
+  long fused_steps = 0;      // explicit: calls served by the contact pass's fused flows (no network pass)
 };
 
 class ThermalIntegrator {
