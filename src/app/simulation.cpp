@@ -303,7 +303,7 @@ Dilation Simulation::move_cell(Real dt) {
       cell_.set_height_rate(rate);
       Vec3 next = L;
       next.y() += rate * dt;
-      const Dilation dilation = dilate_cell(cell_, next);
+      Dilation dilation = dilate_cell(cell_, next);
       if (phase_ == SimulationPhase::Shear) {
         total_shear_displacement_ += cell_.shear_rate() * cell_.lengths().y() * dt;
         cell_.advance_shear(dt);

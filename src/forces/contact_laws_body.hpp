@@ -124,9 +124,10 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
 #pragma omp simd
   for (std::size_t q = 0; q < pairs; ++q) {
     const Index i = first[q], j = second[q];
-    Real dx = x[3 * j] - x[3 * i];
-    Real dy = x[3 * j + 1] - x[3 * i + 1];
-    Real dz = x[3 * j + 2] - x[3 * i + 2];
+    const Index xi = 3 * i, xj = 3 * j;  // 32-bit offsets, for the gathers
+    Real dx = x[xj] - x[xi];
+    Real dy = x[xj + 1] - x[xi + 1];
+    Real dz = x[xj + 2] - x[xi + 2];
     const Real k = -nearest_integer(dy * inv_ly);
     dy += k * ly;
     dx += k * offset;

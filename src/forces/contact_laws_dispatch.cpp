@@ -30,6 +30,7 @@ struct SimdKernel {
   const char* name;
   // cppcheck-suppress unusedStructMember ; read through current().table() (a false positive)
   const detail::ContactLawsKernel* (*table)();
+  // cppcheck-suppress unusedStructMember ; read through current().geometry() (a false positive)
   detail::PairGeometryKernel (*geometry)();
   bool (*supported)();
 };

@@ -58,30 +58,29 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
 // bound. (Limited by memory traffic, not arithmetic: AVX-512 clones of it
 // measured no faster.)
 Real FusedThermalStep::range(std::size_t lo, std::size_t hi) const {
-  const FusedThermalStep& s = *this;
   constexpr Real kNone = std::numeric_limits<Real>::infinity();
-  const std::size_t stride = s.stride, fields = s.fields;
+  const std::size_t row = stride;  // a local copy, kept in a register
   Real stable = kNone;
 #pragma omp simd reduction(min : stable)
   for (std::size_t i = lo; i < hi; ++i) {
-    const Real sum_h = s.ambient[i] + s.sums[i * stride + fields];
-    const Real bound = s.fixed[i] == 0 && sum_h > 0.0 ? s.capacity[i] / sum_h : kNone;
+    const Real sum_h = ambient[i] + sums[i * row + fields];
+    const Real bound = fixed[i] == 0 && sum_h > 0.0 ? capacity[i] / sum_h : kNone;
     stable = stable < bound ? stable : bound;
   }
   for (std::size_t f = 0; f < fields; ++f) {
-    const Real gx = s.gradient[3 * f], gy = s.gradient[3 * f + 1], gz = s.gradient[3 * f + 2];
-    const Real* th = s.theta + f * s.grains;
-    Real* next = s.next + f * s.grains;
+    const Real gx = gradient[3 * f], gy = gradient[3 * f + 1], gz = gradient[3 * f + 2];
+    const Real* th = theta + f * grains;
+    Real* out = next + f * grains;
 #pragma omp simd
     for (std::size_t i = lo; i < hi; ++i) {
-      const Real* xi = s.x + 3 * i;
-      const Real* vi = s.v + 3 * i;
-      Real rate = s.sums[i * stride + f] + s.source[i];
-      rate += s.ambient[i] * (s.t_ambient - (gx * xi[0] + gy * xi[1] + gz * xi[2]) - th[i]);
-      rate /= s.capacity[i];
-      const Real vx = vi[0] - s.shear_rate * (xi[1] - s.mid_height);  // v'_x
+      const Real* xi = x + 3 * i;
+      const Real* vi = v + 3 * i;
+      Real rate = sums[i * row + f] + source[i];
+      rate += ambient[i] * (t_ambient - (gx * xi[0] + gy * xi[1] + gz * xi[2]) - th[i]);
+      rate /= capacity[i];
+      const Real vx = vi[0] - shear_rate * (xi[1] - mid_height);  // v'_x
       rate -= gx * vx + gy * vi[1] + gz * vi[2];
-      next[i] = s.fixed[i] != 0 ? th[i] : th[i] + s.dt * rate;
+      out[i] = fixed[i] != 0 ? th[i] : th[i] + dt * rate;
     }
   }
   return stable;

@@ -108,7 +108,7 @@ inline void dilate(Particles& p, LeesEdwardsCell& cell, const Vec3& new_lengths,
 
 // For kick_dilate_drift without the displacement check.
 struct NoDisplacement {
-  [[nodiscard]] Real squared(std::size_t /*i*/, const Real* /*x*/) const { return 0.0; }
+  [[nodiscard]] static Real squared(std::size_t /*i*/, const Real* /*x*/) { return 0.0; }
 };
 
 // The first half of a step in one pass over the grains: half_kick, then
@@ -125,7 +125,7 @@ Real kick_dilate_drift(Particles& p, const Dilation& dilation, const LeesEdwards
       p.size(), threads, detail::kGrainBlock, Real(0.0),
       [&](std::size_t begin, std::size_t end, Real& max2) {
         // Local copies: the stores into the arrays cannot alias them.
-        const Displacement displacement = displacement_in;
+        const Displacement displacement = displacement_in;  // NOLINT(performance-unnecessary-copy-initialization)
         Real* x = p.position.data()->data();
         const Real* v = p.velocity.data()->data();
         detail::kick_range<true>(p, dt, begin, end);
