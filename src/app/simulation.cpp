@@ -205,15 +205,6 @@ void Simulation::prepare_thermal_step(Real dt) {
         h.ambient_cycle_amplitude * std::sin(2.0 * std::numbers::pi * time_ / h.ambient_cycle_period);
 }
 
-void Simulation::advance_thermal(Real dt) {
-  prepare_thermal_step(dt);
-  // Fused: one Euler step with the inflows of the last pass, unless the step
-  // needs sub-cycling (then the network path of finish_thermal_step).
-  const bool stepped = fused_flows_ && explicit_integrator_->advance_with_flows(
-                                           thermal_, heat_sums_, particles_.position, mean_flow_motion(), dt, threads_);
-  finish_thermal_step(dt, stepped);
-}
-
 void Simulation::finish_thermal_step(Real dt, bool stepped) {
   const std::size_t n = particles_.size();
   // Unless the fused step was taken: the integrator over the network, with

@@ -120,27 +120,6 @@ bool ExplicitThermalIntegrator::finish_fused_step(ThermalState& s, Real stable, 
   return true;
 }
 
-bool ExplicitThermalIntegrator::advance_with_flows(ThermalState& s, const std::vector<Real>& heat_sums,
-                                                   const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt,
-                                                   int threads) {
-  // One branch-free pass over the grains computes the new theta into scratch
-  // and the Gershgorin bound min C_i / (sum_c H_c + h_i) (as
-  // explicit_stable_step); the new values replace theta only when the step
-  // is stable.
-  const FusedThermalStep step = begin_fused_step(s, heat_sums, x, motion, dt);
-  const std::size_t n = s.grains;
-  Real stable = std::numeric_limits<Real>::infinity();
-  if (threads > 1) {
-    const auto chunks = static_cast<std::size_t>(threads);
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : stable)
-    for (std::size_t k = 0; k < chunks; ++k)
-      stable = std::min(stable, step.range(chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1)));
-  } else {
-    stable = step.range(0, n);
-  }
-  return finish_fused_step(s, stable, dt);
-}
-
 std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& c) {
   if (c.integrator == "explicit") return std::make_unique<ExplicitThermalIntegrator>(c.substeps);
   if (c.integrator == "cvode")

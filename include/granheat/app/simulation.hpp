@@ -18,7 +18,6 @@
 #include <functional>
 #include <limits>
 #include <memory>
-#include <optional>
 #include <type_traits>
 
 #include "granheat/app/simulation_phase.hpp"
@@ -133,10 +132,9 @@ class Simulation {
   void init();
   void init_thermal();
   Dilation move_cell(Real dt);
-  // The thermal step: prepare (sources, ambient), the fused step or the
-  // network integrator, finish (fallback, expansion); advance_thermal does
-  // all three, step() folds the fused step into the second kick's pass.
-  void advance_thermal(Real dt);
+  // The thermal step around the second kick (step()): prepare (sources,
+  // ambient), then the fused step on the kick's pass or, when that was not
+  // taken, the network integrator in finish (with the thermal expansion).
   void prepare_thermal_step(Real dt);
   void finish_thermal_step(Real dt, bool stepped);
   [[nodiscard]] MeanFlowMotion mean_flow_motion() const {
@@ -264,32 +262,27 @@ ContactPassTotals Simulation::step(Observer&& observe) {
       network_current_ = record;
     }
   }
+  // The second kick, with the fused thermal step on its pass over the grains
+  // when the contact pass fused the conduction; otherwise the thermal step
+  // after it, over the network.
   const Real thermal_dt = dt_ * static_cast<Real>(config_.thermal.solve_every);
-  if (thermal_step && fused_flows_) {
-    // The fused thermal step rides on the second kick's pass over the grains.
-    std::optional<FusedThermalStep> fused;
-    {
-      auto t = timers_.time(Phase::Thermal);
-      prepare_thermal_step(thermal_dt);
+  const bool fold = thermal_step && fused_flows_;
+  FusedThermalStep fused{};
+  if (thermal_step) {
+    auto t = timers_.time(Phase::Thermal);
+    prepare_thermal_step(thermal_dt);
+    if (fold)
       fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
                                                      thermal_dt);
-    }
-    Real stable = 0.0;
-    {
-      auto t = timers_.time(Phase::Integrate);
-      stable = kick_and_account_energy(totals, &*fused);
-    }
+  }
+  Real stable = 0.0;
+  {
+    auto t = timers_.time(Phase::Integrate);
+    stable = kick_and_account_energy(totals, fold ? &fused : nullptr);
+  }
+  if (thermal_step) {
     auto t = timers_.time(Phase::Thermal);
-    finish_thermal_step(thermal_dt, explicit_integrator_->finish_fused_step(thermal_, stable, thermal_dt));
-  } else {
-    {
-      auto t = timers_.time(Phase::Integrate);
-      kick_and_account_energy(totals, nullptr);
-    }
-    if (thermal_step) {
-      auto t = timers_.time(Phase::Thermal);
-      advance_thermal(thermal_dt);
-    }
+    finish_thermal_step(thermal_dt, fold && explicit_integrator_->finish_fused_step(thermal_, stable, thermal_dt));
   }
   last_sigma_yy_ = totals.virial_yy / cell_.volume();
   last_pressure_ = totals.virial_trace / (3.0 * cell_.volume());

@@ -116,23 +116,17 @@ namespace detail {
 // The result does not depend on the block size or the instruction set.
 
 // Stage 1 over pairs [begin, end) (at most kContactBlock): the geometry of
-// every pair at its place in the block, then the touching ones' places in
+// every pair at its place in the block (the instruction-set kernel,
+// PairGeometryKernel in forces/contact_laws.hpp), then the touching ones' places in
 // b.touching (the compaction is a separate tiny loop: with it in the same
 // loop, every store would wait for the previous pair's distance test). The
 // history of a pair that has separated is reset.
-[[gnu::noinline]] inline void gather_touching(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+[[gnu::noinline]] inline void gather_touching(const PairGeometryInputs& pass_inputs, ContactTable& table,
                                               std::size_t begin, std::size_t end, PairGeometryKernel geometry,
                                               ContactBlock& b) {
-  PairGeometryInputs in;
-  in.position = p.position.data()->data();
-  in.diameter = p.diameter.data();
-  in.first = table.first.data() + begin;
-  in.second = table.second.data() + begin;
-  for (int axis = 0; axis < 3; ++axis) {
-    in.length[axis] = cell.lengths()[axis];
-    in.inverse_length[axis] = cell.inverse_lengths()[axis];
-  }
-  in.shear_offset = cell.shear_offset();
+  PairGeometryInputs in = pass_inputs;
+  in.first += begin;
+  in.second += begin;
   const std::size_t pairs = end - begin;
   geometry(in, pairs, b);
   const Real* radius = table.contact_radius.data() + begin;
@@ -223,9 +217,20 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
         std::isnan(heat.uniform_conductivity) ? uniform_conductivity(p.conductivity) : heat.uniform_conductivity;
   const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kConductance, kEnergy});
   const PairGeometryKernel geometry = pair_geometry_kernel();
+  // Stage 1's inputs for the whole pass (gather_touching offsets the pairs per block).
+  PairGeometryInputs geometry_in;
+  geometry_in.position = p.position.data()->data();
+  geometry_in.diameter = p.diameter.data();
+  geometry_in.first = table.first.data();
+  geometry_in.second = table.second.data();
+  for (int axis = 0; axis < 3; ++axis) {
+    geometry_in.length[axis] = cell.lengths()[axis];
+    geometry_in.inverse_length[axis] = cell.inverse_lengths()[axis];
+  }
+  geometry_in.shear_offset = cell.shear_offset();
   ContactBlock b;
   for (std::size_t block = begin; block < end; block += kContactBlock) {
-    gather_touching(p, cell, table, block, std::min(end, block + kContactBlock), geometry, b);
+    gather_touching(geometry_in, table, block, std::min(end, block + kContactBlock), geometry, b);
     gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);

@@ -115,9 +115,10 @@ struct NoDisplacement {
 // `dilation` (dilate), then drift in `cell`, with the same arithmetic as
 // those three calls in turn, block by block so that each part is a plain
 // loop over a block in L1. The forces and torques, used, are left zero for
-// the contact pass to accumulate (ThreadedPassRequest::forces_zeroed). Returns the largest displacement.squared(i, x_i)
-// after the drift (NeighborList::displacement_since_build: the list check,
-// without a pass of its own).
+// the contact pass to accumulate (ThreadedPassRequest::forces_zeroed).
+// Returns the largest displacement.squared(i, x_i) after the drift
+// (NeighborList::displacement_since_build: the list check, without a pass
+// of its own).
 template <class Displacement>
 Real kick_dilate_drift(Particles& p, const Dilation& dilation, const LeesEdwardsCell& cell, Real dt, int threads,
                        const Displacement& displacement_in) {

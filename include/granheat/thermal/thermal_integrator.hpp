@@ -62,7 +62,7 @@ struct MeanFlowMotion {
   Real mid_height = 0.0;  // Ly / 2
 };
 
-// One fused explicit step (ExplicitThermalIntegrator::advance_with_flows) as
+// One fused explicit step (ExplicitThermalIntegrator::begin_fused_step) as
 // plain arrays, for a caller that visits the grains anyway: range() computes
 // the new theta of a range of grains into scratch (independent per grain)
 // and returns the range's smallest stability bound.
@@ -88,17 +88,14 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   [[nodiscard]] std::string name() const override { return "explicit"; }
   // One forward-Euler step with the conductive inflows and conductance sums
   // the contact pass accumulated for the current theta (ConductionInPass,
-  // HeatSums layout):
-  // no pass over the network. Returns false, and changes nothing, when the
-  // step needs sub-cycling (dt above the Gershgorin bound); then call
-  // advance() with the network. On `threads` OpenMP threads (the same
-  // result for any count: a minimum and independent updates per grain).
-  bool advance_with_flows(ThermalState& s, const std::vector<Real>& heat_sums, const std::vector<Vec3>& x,
-                          const MeanFlowMotion& motion, Real dt, int threads = 1);
-  // advance_with_flows in parts, for a caller that runs FusedThermalStep::range
-  // over all grains in its own pass (Simulation: with the second kick), then
-  // calls finish_fused_step with the smallest bound: false, and nothing
-  // changed, when the step needs sub-cycling. The arrays must not move in between.
+  // HeatSums layout), no pass over the network, in parts: begin_fused_step
+  // describes it, the caller runs FusedThermalStep::range over all grains in
+  // a pass of its own (Simulation: with the second kick, on its threads: a
+  // minimum and independent updates per grain, so the same for any count),
+  // then finish_fused_step with the smallest bound. That returns false, and
+  // changes nothing, when the step needs sub-cycling (dt above the
+  // Gershgorin bound); then call advance() with the network. The arrays must
+  // not move in between.
   [[nodiscard]] FusedThermalStep begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
                                                   const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt);
   bool finish_fused_step(ThermalState& s, Real stable, Real dt);
