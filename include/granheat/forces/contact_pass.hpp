@@ -196,6 +196,59 @@ template <bool Rolling, bool Twisting, bool Conductance>
   }
 }
 
+inline constexpr Index kNoGrain = -1;
+
+// Stage 4's sums on the first grain i of a run of consecutive pairs with
+// the same i (the list is sorted by i), kept in registers: the same
+// additions in the same order as `out.force[i] -= f` pair by pair (a pair's
+// j is never its i, so nothing else adds to i during the run), without a
+// store and a reload per pair, each of which waited on the one before.
+template <bool Conduct>
+struct FirstGrainSums {
+  static_assert(kMaxFusedFields == 3);
+  Index grain = kNoGrain;
+  Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
+  // The grain's HeatSums row (Conduct): inflow per field, then sum_c H_c,
+  // as named scalars, so that they stay in registers.
+  Real inflow0 = 0.0, inflow1 = 0.0, inflow2 = 0.0, conductance = 0.0;
+
+  void add_heat(const ContactBlock& b, std::size_t k, std::size_t fields) {
+    inflow0 += b.inflow[0][k];
+    if (fields > 1) inflow1 += b.inflow[1][k];
+    if (fields > 2) inflow2 += b.inflow[2][k];
+    conductance += b.conductance[k];
+  }
+
+  // Stores the sums of the current grain (if any), then loads those of i (kNoGrain: none).
+  void move_to(Index i, const PassSinks& out, std::size_t fields) {
+    const std::size_t stride = heat_sums_stride(fields);
+    if (grain != kNoGrain) {
+      const auto g = static_cast<std::size_t>(grain);
+      out.force[g] = force;
+      out.torque[g] = torque;
+      if constexpr (Conduct) {
+        Real* row = out.heat + g * stride;
+        row[0] = inflow0;
+        if (fields > 1) row[1] = inflow1;
+        if (fields > 2) row[2] = inflow2;
+        row[fields] = conductance;
+      }
+    }
+    grain = i;
+    if (i == kNoGrain) return;
+    const auto g = static_cast<std::size_t>(i);
+    force = out.force[g];
+    torque = out.torque[g];
+    if constexpr (Conduct) {
+      const Real* row = out.heat + g * stride;
+      inflow0 = row[0];
+      if (fields > 1) inflow1 = row[1];
+      if (fields > 2) inflow2 = row[2];
+      conductance = row[fields];
+    }
+  }
+};
+
 // Pairs [begin, end) of the table; per-grain sums go to `out` (zeroed by the
 // caller). Conduct: accumulate the fused heat flows of `heat`.
 template <bool Rolling, bool Twisting, bool Conduct, class Observer>
@@ -245,9 +298,11 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
       }
     }
     // Stage 4, in pair order.
+    FirstGrainSums<Conduct> first;
     for (std::size_t k = 0; k < b.count; ++k) {
       const std::size_t c = b.slot[k];
       const Index i = b.i[k], j = b.j[k];
+      if (i != first.grain) first.move_to(i, out, heat.fields);
       table.contact_radius[c] = b.a[k];
       table.tangential_displacement[c] = Vec3(b.tx[k], b.ty[k], b.tz[k]);
       if constexpr (Rolling) table.rolling_angle[c] = Vec3(b.rox[k], b.roy[k], b.roz[k]);
@@ -258,18 +313,14 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
       totals.dissipated += b.dissipated[k];
       totals.virial_trace += b.fn[k] * b.dist[k];  // Ft is normal to r_c
       out.force[j] += f;
-      out.force[i] -= f;
-      out.torque[i] += Vec3(b.tix[k], b.tiy[k], b.tiz[k]);
+      first.force -= f;
+      first.torque += Vec3(b.tix[k], b.tiy[k], b.tiz[k]);
       out.torque[j] += Vec3(b.tjx[k], b.tjy[k], b.tjz[k]);
       if constexpr (Conduct) {
-        const std::size_t fields = heat.fields, stride = heat_sums_stride(fields);
-        Real* heat_i = out.heat + static_cast<std::size_t>(i) * stride;
-        Real* heat_j = out.heat + static_cast<std::size_t>(j) * stride;
-        for (std::size_t field = 0; field < fields; ++field) {
-          heat_i[field] += b.inflow[field][k];  // heat into i
-          heat_j[field] -= b.inflow[field][k];
-        }
-        heat_i[fields] += b.conductance[k];
+        const std::size_t fields = heat.fields;
+        Real* heat_j = out.heat + static_cast<std::size_t>(j) * heat_sums_stride(fields);
+        first.add_heat(b, k, fields);  // heat into i
+        for (std::size_t field = 0; field < fields; ++field) heat_j[field] -= b.inflow[field][k];
         heat_j[fields] += b.conductance[k];
       }
       if constexpr (kRecord) {
@@ -279,6 +330,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
                               b.conductance[k], b.dissipated[k], kEnergy ? b.elastic[k] : 0.0});
       }
     }
+    first.move_to(kNoGrain, out, heat.fields);
   }
   return totals;
 }
