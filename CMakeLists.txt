@@ -81,8 +81,11 @@ target_link_libraries(granheat_core PUBLIC
   OpenMP::OpenMP_CXX)
 target_compile_options(granheat_core PRIVATE ${GRANHEAT_WARNINGS})
 
+# No FMA contraction with the host ISA either: every kernel and code path
+# keeps the portable build's bits (tests compare them bitwise), and the
+# gain of the host ISA is its wider vectors, not the fused roundings.
 if(GRANHEAT_NATIVE)
-  target_compile_options(granheat_core PUBLIC -march=native)
+  target_compile_options(granheat_core PUBLIC -march=native -ffp-contract=off)
 endif()
 # sqrt and friends without errno: the compiler then emits the bare sqrtsd and
 # may drop unused results (no finite-input behaviour changes).
