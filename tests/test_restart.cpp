@@ -166,6 +166,7 @@ TEST(Restart, KilledRunIsReadableAndResumesFromItsCheckpoint) {
   ASSERT_EQ(waitpid(ref, &status, 0), ref);
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
 
+  const auto started = std::chrono::steady_clock::now();
   const pid_t pid = spawn(run_args(killed));
   ASSERT_GT(pid, 0);
   // Wait for the first periodic checkpoint, then SIGKILL (no chance to clean up).
@@ -173,9 +174,14 @@ TEST(Restart, KilledRunIsReadableAndResumesFromItsCheckpoint) {
   while (!fs::exists(checkpoint) && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ::kill(pid, SIGKILL);
+  const double killed_after = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(fs::exists(checkpoint)) << "no checkpoint appeared";
   if (WIFEXITED(status)) GTEST_SKIP() << "the run finished before it could be killed";
+  // The checkpoint keeps the wall clock of the run so far (the preparation included).
+  const double checkpoint_wall = read_checkpoint_header(checkpoint).progress.wall_seconds;
+  EXPECT_GT(checkpoint_wall, 0.0);
+  EXPECT_LT(checkpoint_wall, killed_after);
   {
     // Readable up to its last flush, marked as not finished.
     const io::Hdf5File f = io::Hdf5File::open_read(killed.string());
@@ -184,11 +190,17 @@ TEST(Restart, KilledRunIsReadableAndResumesFromItsCheckpoint) {
     EXPECT_GT(strain.size(), 0u);
     for (std::size_t k = 1; k < strain.size(); ++k) EXPECT_GT(strain[k], strain[k - 1]);
   }
+  const auto resumed_at = std::chrono::steady_clock::now();
   const pid_t resumed = spawn({GRANHEAT_BINARY, "run", "--restart", checkpoint});
   ASSERT_GT(resumed, 0);
   ASSERT_EQ(waitpid(resumed, &status, 0), resumed);
+  const double resume_took = std::chrono::duration<double>(std::chrono::steady_clock::now() - resumed_at).count();
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   const io::Hdf5File a = io::Hdf5File::open_read(full.string()), b = io::Hdf5File::open_read(killed.string());
+  // wall_seconds is the whole run's: the first segment up to its checkpoint plus the resumed one.
+  const double wall = b.read_attribute_double("/", "wall_seconds");
+  EXPECT_GE(wall, checkpoint_wall);
+  EXPECT_LE(wall, checkpoint_wall + resume_took);
   expect_same_tree(a, b, "/timeseries");
   expect_same_tree(a, b, "/snapshots");
 }

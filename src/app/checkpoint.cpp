@@ -221,6 +221,7 @@ void write_checkpoint(const std::string& checkpoint, const Simulation& sim, cons
     f.set_attribute("/", "shear_step", static_cast<std::int64_t>(progress.shear_step));
     f.set_attribute("/", "rows", static_cast<std::int64_t>(progress.rows));
     f.set_attribute("/", "snapshots", static_cast<std::int64_t>(progress.snapshots));
+    f.set_attribute("/", "wall_seconds", progress.wall_seconds);
     sim.save_state(f, "/state");
     f.flush();
   }
@@ -237,8 +238,10 @@ CheckpointHeader read_checkpoint_header(const std::string& path) {
   h.progress.shear_step = static_cast<long>(f.read_attribute_int("/", "shear_step"));
   h.progress.rows = static_cast<long>(f.read_attribute_int("/", "rows"));
   h.progress.snapshots = static_cast<long>(f.read_attribute_int("/", "snapshots"));
-  if (h.progress.shear_step < 0 || h.progress.rows < 0 || h.progress.snapshots < 0)
-    throw IoError("checkpoint '" + path + "': negative progress counters");
+  // (Checkpoints before 2026-12-14 have no wall clock: the resumed run then counts its own.)
+  if (f.has_attribute("/", "wall_seconds")) h.progress.wall_seconds = f.read_attribute_double("/", "wall_seconds");
+  if (h.progress.shear_step < 0 || h.progress.rows < 0 || h.progress.snapshots < 0 || !(h.progress.wall_seconds >= 0.0))
+    throw IoError("checkpoint '" + path + "': negative progress counters or wall clock");
   return h;
 }
 

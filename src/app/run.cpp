@@ -84,6 +84,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
 
   RunSummary summary;
   const long first_step = progress.shear_step + 1;
+  const double earlier_wall = progress.wall_seconds;  // the segments before this one (resumed runs)
   const double shear_start = wall();
   double last_progress = shear_start;
   long next_report_decile = 1 + 10 * progress.shear_step / std::max(1L, total_steps);
@@ -126,6 +127,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
     const bool stop = g_stop_signal != 0 && s < total_steps;
     if ((checkpoint_every > 0 && s % checkpoint_every == 0 && s < total_steps) || stop) {
       out.flush();
+      progress.wall_seconds = earlier_wall + wall();
       write_checkpoint(checkpoint, sim, output_path, progress);
       summary.checkpoint = checkpoint;
     }
@@ -141,7 +143,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   summary.shear_steps = progress.shear_step - first_step + 1;
   summary.rows = progress.rows;
   summary.snapshots = progress.snapshots;
-  summary.wall_seconds = wall();
+  summary.wall_seconds = earlier_wall + wall();
   const double grain_steps = static_cast<double>(summary.shear_steps) * static_cast<double>(sim.particles().size());
   summary.microseconds_per_grain_step = grain_steps > 0 ? 1e6 * shear_wall / grain_steps : 0.0;
   out.set_attribute("wall_seconds", summary.wall_seconds);

@@ -19,6 +19,9 @@ struct RunProgress {
   long shear_step = 0;  // shear steps done
   long rows = 0;        // timeseries rows written
   long snapshots = 0;   // snapshots written
+  // Wall clock of the run so far (preparation and shear, over every
+  // segment of a resumed run), at the checkpoint.
+  double wall_seconds = 0.0;
 };
 
 struct CheckpointHeader {

@@ -14,7 +14,7 @@
 namespace granheat {
 
 struct RunSummary {
-  double wall_seconds = 0.0;
+  double wall_seconds = 0.0;     // the whole run's, over every segment of a resumed run
   long shear_steps = 0;          // steps done in this invocation
   long rows = 0, snapshots = 0;  // in the output, in all
   double microseconds_per_grain_step = 0.0;
