@@ -23,7 +23,11 @@ namespace granheat {
 
 namespace detail {
 
-inline constexpr std::size_t kContactBlock = 64;  // at most 256 (places are bytes)
+// Listed pairs per block, at most 256 (places are bytes). 128 measured
+// 3-6 % faster per step than 64 (the per-block overheads and the lanes
+// rounded up to whole vectors), 256 8 % slower than 128 (the block no longer
+// stays in L1), 32 15 % slower than 64 (1 thread, 5000 grains, min of 8).
+inline constexpr std::size_t kContactBlock = 128;
 inline constexpr std::size_t kWidestVector = 8;   // doubles in an AVX-512 register
 static_assert(kContactBlock % kWidestVector == 0);
 inline constexpr std::size_t kMaxFusedFields = 3;  // temperature fields of the fused conduction (one per axis)
