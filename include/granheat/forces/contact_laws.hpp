@@ -23,12 +23,18 @@ namespace granheat {
 
 namespace detail {
 
-// Listed pairs per block, at most 256 (places are bytes). 128 measured
-// 3-6 % faster per step than 64 (the per-block overheads and the lanes
-// rounded up to whole vectors), 256 8 % slower than 128 (the block no longer
-// stays in L1), 32 15 % slower than 64 (1 thread, 5000 grains, min of 8).
-inline constexpr std::size_t kContactBlock = 128;
-inline constexpr std::size_t kWidestVector = 8;   // doubles in an AVX-512 register
+// Listed pairs per block, at most 256 (places are bytes). Measured (1
+// thread, 5000 grains, interleaved runs, min of 6-8): 192 is 3-7 % faster
+// per step than 128, and 128 3-6 % faster than 64 (per-block overheads, lanes
+// rounded up to whole vectors); 32 is 15 % slower than 64, and 256 60 %
+// slower than 192: probably 4 KB aliasing, its arrays lying 2 KB apart.
+inline constexpr std::size_t kContactBlock = 192;
+// The length of ContactBlock's arrays: a cache line more than a block, so
+// that they do not lie a multiple of 4 KB (nor 2 KB) apart, and the loads of
+// one do not wait on stores to another (4 KB aliasing): 2-3 % faster per
+// step than unpadded, at 128 and at 192.
+inline constexpr std::size_t kBlockArray = kContactBlock + 8;
+inline constexpr std::size_t kWidestVector = 8;  // doubles in an AVX-512 register
 static_assert(kContactBlock % kWidestVector == 0);
 inline constexpr std::size_t kMaxFusedFields = 3;  // temperature fields of the fused conduction (one per axis)
 
@@ -36,39 +42,39 @@ inline constexpr std::size_t kMaxFusedFields = 3;  // temperature fields of the 
 // (aligned, so that the vector loops split the same way at every call).
 struct alignas(64) ContactBlock {
   // 1. geometry of every pair of the block, at its place q (gather_touching)
-  Real pair_rx[kContactBlock]{}, pair_ry[kContactBlock]{}, pair_rz[kContactBlock]{}, pair_dist2[kContactBlock]{};
-  int pair_image_y[kContactBlock]{};
-  std::uint8_t pair_touching[kContactBlock]{};
-  std::uint8_t touching[kContactBlock]{};  // places q of the touching pairs
-  std::size_t count = 0;                   // touching pairs in the block
+  Real pair_rx[kBlockArray]{}, pair_ry[kBlockArray]{}, pair_rz[kBlockArray]{}, pair_dist2[kBlockArray]{};
+  int pair_image_y[kBlockArray]{};
+  std::uint8_t pair_touching[kBlockArray]{};
+  std::uint8_t touching[kBlockArray]{};  // places q of the touching pairs
+  std::size_t count = 0;                 // touching pairs in the block
   // count rounded up to whole vectors of the widest kernel: the laws run on
   // all of them (the extra lanes hold an earlier pair's data, or the
   // placeholder of the constructor, and nothing reads their results), so that no pair goes through a scalar
   // remainder loop.
   std::size_t lanes = 0;
   // Below: the touching pairs k < count.
-  std::size_t slot[kContactBlock]{};
-  Index i[kContactBlock]{}, j[kContactBlock]{};
-  Real image_y[kContactBlock]{};
-  Real rx[kContactBlock]{}, ry[kContactBlock]{}, rz[kContactBlock]{}, dist2[kContactBlock]{};
-  Real di[kContactBlock]{}, dj[kContactBlock]{}, mi[kContactBlock]{}, mj[kContactBlock]{};
+  std::size_t slot[kBlockArray]{};
+  Index i[kBlockArray]{}, j[kBlockArray]{};
+  Real image_y[kBlockArray]{};
+  Real rx[kBlockArray]{}, ry[kBlockArray]{}, rz[kBlockArray]{}, dist2[kBlockArray]{};
+  Real di[kBlockArray]{}, dj[kBlockArray]{}, mi[kBlockArray]{}, mj[kBlockArray]{};
   // 2. geometry, motion and history (gather_motion; the laws write the updated history over it)
-  Real dvx[kContactBlock]{}, dvy[kContactBlock]{}, dvz[kContactBlock]{};  // v_j - v_i
-  Real wix[kContactBlock]{}, wiy[kContactBlock]{}, wiz[kContactBlock]{};
-  Real wjx[kContactBlock]{}, wjy[kContactBlock]{}, wjz[kContactBlock]{};
-  Real tx[kContactBlock]{}, ty[kContactBlock]{}, tz[kContactBlock]{};  // tangential displacement
-  Real rox[kContactBlock]{}, roy[kContactBlock]{}, roz[kContactBlock]{}, twist[kContactBlock]{};
-  Real a_prev[kContactBlock]{}, ks_i[kContactBlock]{}, ks_j[kContactBlock]{};
+  Real dvx[kBlockArray]{}, dvy[kBlockArray]{}, dvz[kBlockArray]{};  // v_j - v_i
+  Real wix[kBlockArray]{}, wiy[kBlockArray]{}, wiz[kBlockArray]{};
+  Real wjx[kBlockArray]{}, wjy[kBlockArray]{}, wjz[kBlockArray]{};
+  Real tx[kBlockArray]{}, ty[kBlockArray]{}, tz[kBlockArray]{};  // tangential displacement
+  Real rox[kBlockArray]{}, roy[kBlockArray]{}, roz[kBlockArray]{}, twist[kBlockArray]{};
+  Real a_prev[kBlockArray]{}, ks_i[kBlockArray]{}, ks_j[kBlockArray]{};
   // 3. results (contact laws)
-  Real nx[kContactBlock]{}, ny[kContactBlock]{}, nz[kContactBlock]{};
-  Real dist[kContactBlock]{}, overlap[kContactBlock]{}, a[kContactBlock]{}, fn[kContactBlock]{};
-  Real fx[kContactBlock]{}, fy[kContactBlock]{}, fz[kContactBlock]{};     // force on j
-  Real ftx[kContactBlock]{}, fty[kContactBlock]{}, ftz[kContactBlock]{};  // its tangential part
-  Real tix[kContactBlock]{}, tiy[kContactBlock]{}, tiz[kContactBlock]{};  // torque on i
-  Real tjx[kContactBlock]{}, tjy[kContactBlock]{}, tjz[kContactBlock]{};  // torque on j
-  Real dissipated[kContactBlock]{}, conductance[kContactBlock]{}, elastic[kContactBlock]{};
+  Real nx[kBlockArray]{}, ny[kBlockArray]{}, nz[kBlockArray]{};
+  Real dist[kBlockArray]{}, overlap[kBlockArray]{}, a[kBlockArray]{}, fn[kBlockArray]{};
+  Real fx[kBlockArray]{}, fy[kBlockArray]{}, fz[kBlockArray]{};     // force on j
+  Real ftx[kBlockArray]{}, fty[kBlockArray]{}, ftz[kBlockArray]{};  // its tangential part
+  Real tix[kBlockArray]{}, tiy[kBlockArray]{}, tiz[kBlockArray]{};  // torque on i
+  Real tjx[kBlockArray]{}, tjy[kBlockArray]{}, tjz[kBlockArray]{};  // torque on j
+  Real dissipated[kBlockArray]{}, conductance[kBlockArray]{}, elastic[kBlockArray]{};
   // 4. fused conduction: each contact's heat into i, per field (contact_pass.hpp)
-  Real inflow[kMaxFusedFields][kContactBlock]{};
+  Real inflow[kMaxFusedFields][kBlockArray]{};
 
   // Every lane a harmless contact (grains of diameter 3 at distance 1, at
   // rest), so that the extra lanes of the first block compute finite numbers.
