@@ -150,7 +150,10 @@ fi
 {
   echo "date: $(date -Iseconds)"
   echo "host: $(hostname)  cores: $(nproc)  cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
-  echo "granheat: $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo '?') (+ uncommitted work tree), $BENCH"
+  # (the results of a previous run do not count as uncommitted source)
+  dirty=""
+  git -C "$ROOT" diff --quiet HEAD -- . ':(exclude)bench/results' 2>/dev/null || dirty=" + uncommitted changes"
+  echo "granheat: $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo '?')$dirty, $BENCH"
   command -v lmp >/dev/null && echo "lammps: $(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo '?')"
   command -v liggghts >/dev/null && echo "liggghts: $(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo '?')"
   echo "reps $REPS, timed steps $NSTEPS, threads/ranks: $THREADS"
