@@ -219,32 +219,33 @@ struct FirstGrainSums {
     conductance += b.conductance[k];
   }
 
-  // Stores the sums of the current grain (if any), then loads those of i (kNoGrain: none).
+  // Stores the current grain's sums (if there is one) and starts on grain i.
   void move_to(Index i, const PassSinks& out, std::size_t fields) {
-    const std::size_t stride = heat_sums_stride(fields);
-    if (grain != kNoGrain) {
-      const auto g = static_cast<std::size_t>(grain);
-      out.force[g] = force;
-      out.torque[g] = torque;
-      if constexpr (Conduct) {
-        Real* row = out.heat + g * stride;
-        row[0] = inflow0;
-        if (fields > 1) row[1] = inflow1;
-        if (fields > 2) row[2] = inflow2;
-        row[fields] = conductance;
-      }
-    }
+    store(out, fields);
     grain = i;
-    if (i == kNoGrain) return;
     const auto g = static_cast<std::size_t>(i);
     force = out.force[g];
     torque = out.torque[g];
     if constexpr (Conduct) {
-      const Real* row = out.heat + g * stride;
+      const Real* row = out.heat + g * heat_sums_stride(fields);
       inflow0 = row[0];
       if (fields > 1) inflow1 = row[1];
       if (fields > 2) inflow2 = row[2];
       conductance = row[fields];
+    }
+  }
+  // Stores the current grain's sums, if there is one (the end of a block).
+  void store(const PassSinks& out, std::size_t fields) const {
+    if (grain == kNoGrain) return;
+    const auto g = static_cast<std::size_t>(grain);
+    out.force[g] = force;
+    out.torque[g] = torque;
+    if constexpr (Conduct) {
+      Real* row = out.heat + g * heat_sums_stride(fields);
+      row[0] = inflow0;
+      if (fields > 1) row[1] = inflow1;
+      if (fields > 2) row[2] = inflow2;
+      row[fields] = conductance;
     }
   }
 };
@@ -288,7 +289,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
     if constexpr (Conduct) {
-      // Each contact's heat into i for every field (eq. 5), vectorizable.
+      // Each contact's heat into i for every field (eq. 5).
       for (std::size_t field = 0; field < heat.fields; ++field) {
         const Real* th = heat.theta + field * heat.grains;
         const Real gx = heat.gradient[field].x(), gy = heat.gradient[field].y(), gz = heat.gradient[field].z();
@@ -330,7 +331,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
                               b.conductance[k], b.dissipated[k], kEnergy ? b.elastic[k] : 0.0});
       }
     }
-    first.move_to(kNoGrain, out, heat.fields);
+    first.store(out, heat.fields);
   }
   return totals;
 }
