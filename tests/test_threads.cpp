@@ -226,6 +226,46 @@ TEST(ThreadedContactPass, ReusedPassEqualsAFreshOneWhateverItWasAskedBefore) {
   }
 }
 
+TEST(ThreadedContactPass, PrefetchingTheRowsChangesNoBit) {
+  // prefetch_rows (on from kPrefetchRowsFromGrains grains in Simulation)
+  // only requests cache lines: forces, torques, heat sums and the history
+  // must be the bits of the pass without it, with every kind of sum (three
+  // fields, rolling and twist, all thread counts).
+  const Packing& pk = sheared_packing();
+  Simulation sim = moving(pk, moving_config(1));
+  const ThermalState& th = sim.thermal();
+  ASSERT_GT(sim.contacts().size(), 3 * detail::kContactBlock);  // blocks with a next block to prefetch
+  ASSERT_GT(th.fields(), 1U);
+  ASSERT_TRUE(sim.model().use_rolling && sim.model().use_twisting);
+  for (int threads : {1, 2, 3}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    auto run = [&](bool prefetch, std::vector<Real>& heat_sums, ContactTable& table) {
+      Particles p = sim.particles();
+      table = sim.contacts();
+      ThreadedContactPass pass;
+      ThreadedPassRequest request;
+      request.threads = threads;
+      request.conduction = {th.theta.data(), th.gradient.data(), th.fields(), th.grains};
+      request.heat_sums = &heat_sums;
+      request.prefetch_rows = prefetch;
+      pass.run(p, sim.cell(), table, sim.model(), sim.time_step(), request);
+      return p;
+    };
+    std::vector<Real> sums_on, sums_off;
+    ContactTable table_on, table_off;
+    const Particles on = run(true, sums_on, table_on);
+    const Particles off = run(false, sums_off, table_off);
+    EXPECT_GT(max_abs(off.force), 0.0);
+    EXPECT_EQ(on.force, off.force);
+    EXPECT_EQ(on.torque, off.torque);
+    EXPECT_EQ(sums_on, sums_off);
+    EXPECT_EQ(table_on.tangential_displacement, table_off.tangential_displacement);
+    EXPECT_EQ(table_on.rolling_angle, table_off.rolling_angle);
+    EXPECT_EQ(table_on.twist_angle, table_off.twist_angle);
+    EXPECT_EQ(table_on.contact_radius, table_off.contact_radius);
+  }
+}
+
 TEST(FusedConduction, UniformConductivityIsTheCommonValueOrMinusOne) {
   EXPECT_EQ(uniform_conductivity({}), -1.0);
   EXPECT_EQ(uniform_conductivity({2.5, 2.5, 2.5}), 2.5);

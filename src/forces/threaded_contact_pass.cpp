@@ -29,27 +29,34 @@ struct SinkObserver {
 template <bool Rolling, bool Twisting>
 ContactPassTotals range_dispatch(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                  const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
-                                 const PassSinks& out, const ConductionInPass& heat, SinkObserver& observe) {
+                                 const PassSinks& out, const ConductionInPass& heat, bool prefetch,
+                                 SinkObserver& observe) {
   const bool conduct = heat.fields > 0;
   const bool observed = observe.network != nullptr || observe.deposit != nullptr;
   NoObserver none;
   if (conduct && observed)
-    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, observe);
+    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                          observe);
   if (conduct)
-    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, none);
+    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                          none);
   if (observed)
-    return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
-  return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, none);
+    return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                           observe);
+  return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                         none);
 }
 
 ContactPassTotals run_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                             const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
-                            const PassSinks& out, const ConductionInPass& heat, SinkObserver& observe) {
+                            const PassSinks& out, const ConductionInPass& heat, bool prefetch, SinkObserver& observe) {
   if (model.use_rolling && model.use_twisting)
-    return range_dispatch<true, true>(p, cell, table, model, dt, begin, end, out, heat, observe);
-  if (model.use_rolling) return range_dispatch<true, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
-  if (model.use_twisting) return range_dispatch<false, true>(p, cell, table, model, dt, begin, end, out, heat, observe);
-  return range_dispatch<false, false>(p, cell, table, model, dt, begin, end, out, heat, observe);
+    return range_dispatch<true, true>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  if (model.use_rolling)
+    return range_dispatch<true, false>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  if (model.use_twisting)
+    return range_dispatch<false, true>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  return range_dispatch<false, false>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
 }
 
 }  // namespace
@@ -108,7 +115,7 @@ ContactPassTotals ThreadedContactPass::run(Particles& p, const LeesEdwardsCell& 
       observe = {request.network ? &s.network : nullptr, request.heat_deposit ? s.deposit.data() : nullptr};
     }
     const auto [begin, end] = chunk(t);
-    s.totals = run_range(p, cell, table, model, dt, begin, end, out, heat, observe);
+    s.totals = run_range(p, cell, table, model, dt, begin, end, out, heat, request.prefetch_rows, observe);
   };
 
   if (threads == 1) {

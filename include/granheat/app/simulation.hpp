@@ -246,6 +246,7 @@ ContactPassTotals Simulation::step(Observer&& observe) {
       ThreadedPassRequest request;
       request.threads = threads_;
       request.forces_zeroed = true;  // by kick_dilate_drift above
+      request.prefetch_rows = particles_.size() >= kPrefetchRowsFromGrains;
       // The explicit integrator's inflows come with the forces; the others
       // (and the slab sources, which need the conducting grains) use the network.
       fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&

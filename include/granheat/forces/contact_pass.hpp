@@ -196,6 +196,28 @@ template <bool Rolling, bool Twisting, bool Conductance>
   }
 }
 
+// Requests the grain rows that stage 2 and stage 4 will touch for the j of
+// pairs [begin, end), a block ahead of their use (contact_range's
+// prefetch_rows). The list is sorted by i, and the j of a pair lie up to a
+// layer of bins ahead of it, so the j rows of a block are often their first
+// use in the pass; with the grains' arrays far beyond the caches (about
+// 3e4 grains and more on the benchmark machine, docs/bench.md) they come from
+// memory. Requests only: nothing is read or written.
+template <bool Conduct>
+void prefetch_rows(const Particles& p, const ContactTable& table, const PassSinks& out, std::size_t fields,
+                   std::size_t begin, std::size_t end) {
+  const std::size_t stride = heat_sums_stride(fields);
+  for (std::size_t q = begin; q < end; ++q) {
+    const auto j = static_cast<std::size_t>(table.second[q]);
+    __builtin_prefetch(p.position.data() + j);
+    __builtin_prefetch(p.velocity.data() + j);
+    __builtin_prefetch(p.angular_velocity.data() + j);
+    __builtin_prefetch(out.force + j, 1);
+    __builtin_prefetch(out.torque + j, 1);
+    if constexpr (Conduct) __builtin_prefetch(out.heat + j * stride, 1);
+  }
+}
+
 inline constexpr Index kNoGrain = -1;
 
 // Stage 4's sums on the first grain i of a run of consecutive pairs with
@@ -252,10 +274,13 @@ struct FirstGrainSums {
 
 // Pairs [begin, end) of the table; per-grain sums go to `out` (zeroed by the
 // caller). Conduct: accumulate the fused heat flows of `heat`.
+// prefetch_rows: request the next block's j rows while a block runs
+// (prefetch_rows above; the same results, for large grain counts).
 template <bool Rolling, bool Twisting, bool Conduct, class Observer>
 ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                 const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
-                                const PassSinks& out, const ConductionInPass& heat, Observer& observe) {
+                                const PassSinks& out, const ConductionInPass& heat, bool prefetch_rows,
+                                Observer& observe) {
   constexpr bool kRecord = !std::is_same_v<Observer, NoObserver>;
   // The stored elastic energy, unless the observer says it never reads it.
   constexpr bool kEnergy = kRecord && !requires { Observer::skips_elastic_energy; };
@@ -284,6 +309,9 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   geometry_in.shear_offset = cell.shear_offset();
   ContactBlock b;
   for (std::size_t block = begin; block < end; block += kContactBlock) {
+    if (prefetch_rows)
+      detail::prefetch_rows<Conduct>(p, table, out, heat.fields, std::min(end, block + kContactBlock),
+                                     std::min(end, block + 2 * kContactBlock));
     gather_touching(geometry_in, table, block, std::min(end, block + kContactBlock), geometry, b);
     gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
     laws(model, in, b);
@@ -345,7 +373,7 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
   }
   const PassSinks out{p.force.data(), p.torque.data(), nullptr};
   return contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{},
-                                                 observe);
+                                                 false, observe);
 }
 
 }  // namespace detail

@@ -29,7 +29,17 @@ struct ThreadedPassRequest {
   // The caller guarantees that p.force and p.torque are zero (Simulation:
   // the first kick zeroes them once it has used them), so the pass does not.
   bool forces_zeroed = false;
+  // Request each block's j rows a block ahead (detail::prefetch_rows): the
+  // same results; faster when the grains' arrays are far beyond the caches
+  // (kPrefetchRowsFromGrains), slower when they are not.
+  bool prefetch_rows = false;
 };
+
+// From this many grains on, Simulation asks the pass to prefetch the rows.
+// Measured with granheat_bench hertz_heat, 1 thread (docs/bench.md, sixth
+// round): 1e4 grains 2-4 % slower with it, 2e4 the same, 4e4 and 1e5 4-10 %
+// faster.
+inline constexpr std::size_t kPrefetchRowsFromGrains = 30000;
 
 class ThreadedContactPass {
  public:
