@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <string>
@@ -102,6 +103,34 @@ INSTANTIATE_TEST_SUITE_P(
         StepCase{"network_path",
                  {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.substeps=3", "numerics.threads=2"}}),
     [](const ::testing::TestParamInfo<StepCase>& info) { return std::string(info.param.name); });
+
+// A neighbour-list rebuild (the list, then the table's merge of history)
+// reuses the memory of the ones before: fresh memory costs a page fault per
+// 4 KB on first touch, which in a VM took more time than the merge itself.
+// After two rebuilds, of different lists, a third allocates nothing.
+TEST(Rebuild, ReusesTheMemoryOfTheRebuildsBefore) {
+  if (!GRANHEAT_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocations are not counted under AddressSanitizer";
+  const thermal_test::Packing& pk = thermal_test::sheared_packing();
+  LeesEdwardsCell cell = pk.cell;
+  const Real offset = cell.shear_offset();
+  NeighborList list(pk.particles.max_diameter(), 0.3);
+  ContactTable table;
+  list.build(pk.particles, cell);
+  table.assign_pairs(list.first(), list.second());
+  const std::size_t first_size = table.size();
+  cell.set_shear_offset(std::fmod(offset + 0.37 * cell.lengths().x(), cell.lengths().x()));  // another list across y
+  list.build(pk.particles, cell);
+  table.assign_pairs(list.first(), list.second());
+  ASSERT_NE(table.size(), first_size) << "the same list twice: the test would not test a change";
+  ASSERT_GT(table.size(), 1000U);
+  cell.set_shear_offset(offset);
+  const long before = g_allocations.load();
+  list.build(pk.particles, cell);
+  table.assign_pairs(list.first(), list.second());
+  const long allocations = g_allocations.load() - before;
+  EXPECT_EQ(table.size(), first_size);
+  EXPECT_EQ(allocations, 0) << "operator new calls in a rebuild";
+}
 
 }  // namespace
 }  // namespace granheat

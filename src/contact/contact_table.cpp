@@ -32,10 +32,34 @@ void ContactTable::renumber(const std::vector<std::size_t>& new_index) {
   permute(contact_radius, order);
 }
 
+namespace {
+
+// v = m copies of `value`, growing the capacity with some headroom (a list
+// that grows by a few pairs then reuses it).
+template <class T>
+void assign_with_headroom(std::vector<T>& v, std::size_t m, const T& value) {
+  if (v.capacity() < m) v.reserve(m + m / 8);
+  v.assign(m, value);
+}
+
+template <class T>
+void copy_with_headroom(std::vector<T>& v, const std::vector<T>& from) {
+  if (v.capacity() < from.size()) v.reserve(from.size() + from.size() / 8);
+  v.assign(from.begin(), from.end());
+}
+
+}  // namespace
+
 void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second) {
   const std::size_t m = new_first.size();
-  std::vector<Vec3> td(m, Vec3::Zero()), ra(m, Vec3::Zero());
-  std::vector<Real> ta(m, 0.0), cr(m, 0.0);
+  std::vector<Vec3>& td = spare_tangential_;
+  std::vector<Vec3>& ra = spare_rolling_;
+  std::vector<Real>& ta = spare_twist_;
+  std::vector<Real>& cr = spare_radius_;
+  assign_with_headroom(td, m, Vec3(Vec3::Zero()));
+  assign_with_headroom(ra, m, Vec3(Vec3::Zero()));
+  assign_with_headroom(ta, m, 0.0);
+  assign_with_headroom(cr, m, 0.0);
   std::size_t old = 0;
   const std::size_t n_old = first.size();
   for (std::size_t c = 0; c < m; ++c) {
@@ -48,12 +72,12 @@ void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::
       cr[c] = contact_radius[old];
     }
   }
-  first = new_first;
-  second = new_second;
-  tangential_displacement = std::move(td);
-  rolling_angle = std::move(ra);
-  twist_angle = std::move(ta);
-  contact_radius = std::move(cr);
+  copy_with_headroom(first, new_first);
+  copy_with_headroom(second, new_second);
+  tangential_displacement.swap(td);
+  rolling_angle.swap(ra);
+  twist_angle.swap(ta);
+  contact_radius.swap(cr);
 }
 
 }  // namespace granheat

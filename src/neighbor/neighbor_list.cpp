@@ -47,26 +47,31 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
   const std::size_t n = p.size();
   cell_head_.assign(ncells, -1);
   cell_next_.assign(n, -1);
-  std::vector<int> grain_cell(n);
+  grain_cell_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = p.position[i];
     const std::size_t c =
         flat(cell_index(x.x(), w.x(), nc[0]), cell_index(x.y(), w.y(), nc[1]), cell_index(x.z(), w.z(), nc[2]));
-    grain_cell[i] = static_cast<int>(c);
+    grain_cell_[i] = static_cast<int>(c);
     cell_next_[i] = cell_head_[c];
     cell_head_[c] = static_cast<Index>(i);
   }
 
   // Stencil of each cell: the cells that can hold a j within r of any point of
-  // it, deduplicated (small cells counts wrap onto themselves).
-  std::vector<std::vector<int>> stencil(ncells);
+  // it, ascending and deduplicated (small cells counts wrap onto themselves).
+  // At most kMaxStencil: the cells are at least r wide, so a shifted row
+  // spans at most 4 columns.
+  stencil_.resize(ncells * kMaxStencil);
+  stencil_size_.resize(ncells);
   const Real s = cell.shear_offset();
   const int team = std::max(1, threads);
 #pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
   for (int cz = 0; cz < nc[2]; ++cz)
     for (int cy = 0; cy < nc[1]; ++cy)
       for (int cx = 0; cx < nc[0]; ++cx) {
-        std::vector<int>& st = stencil[flat(cx, cy, cz)];
+        const std::size_t cell_at = flat(cx, cy, cz);
+        int* st = stencil_.data() + cell_at * kMaxStencil;
+        std::size_t count = 0;
         for (int dy = -1; dy <= 1; ++dy) {
           const int ty = cy + dy;
           // j in row ty is seen through the image k: x_j + k s must lie in
@@ -85,40 +90,47 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
             for (int dz = -1; dz <= 1; ++dz) {
               const int wx = (tx % nc[0] + nc[0]) % nc[0];
               const int wz = ((cz + dz) % nc[2] + nc[2]) % nc[2];
-              st.push_back(static_cast<int>(flat(wx, wy, wz)));
+              if (count == kMaxStencil) throw Error("neighbour list: a cell's stencil exceeds its bound");
+              st[count++] = static_cast<int>(flat(wx, wy, wz));
             }
         }
-        std::sort(st.begin(), st.end());
-        st.erase(std::unique(st.begin(), st.end()), st.end());
+        std::sort(st, st + count);
+        stencil_size_[cell_at] = static_cast<std::uint8_t>(std::unique(st, st + count) - st);
       }
 
   // The pairs of grains [chunk_begin(k), chunk_begin(k + 1)) per chunk, on
   // the threads, concatenated in chunk order: the list does not depend on
   // the thread count.
   const auto chunks = static_cast<std::size_t>(team);
-  std::vector<std::vector<Index>> firsts(chunks), seconds(chunks);
+  chunk_first_.resize(chunks);
+  chunk_second_.resize(chunks);
 #pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
   for (std::size_t k = 0; k < chunks; ++k) {
-    std::vector<Index> row;
+    std::vector<Index>& firsts = chunk_first_[k];
+    std::vector<Index>& seconds = chunk_second_[k];
+    firsts.clear();
+    seconds.clear();
     for (std::size_t i = chunk_begin(n, chunks, k); i < chunk_begin(n, chunks, k + 1); ++i) {
-      row.clear();
-      for (int c : stencil[grain_cell[i]])
-        for (Index j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
+      const std::size_t row_begin = seconds.size();
+      const auto ci = static_cast<std::size_t>(grain_cell_[i]);
+      const int* st = stencil_.data() + ci * kMaxStencil;
+      for (const int* c = st; c != st + stencil_size_[ci]; ++c)
+        for (Index j = cell_head_[static_cast<std::size_t>(*c)]; j >= 0; j = cell_next_[static_cast<std::size_t>(j)]) {
           if (static_cast<std::size_t>(j) <= i) continue;
           // The pair's own reach plus the skin (at most the cells' radius).
           const Real reach = 0.5 * (p.diameter[i] + p.diameter[static_cast<std::size_t>(j)]) + skin_;
-          if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < reach * reach) row.push_back(j);
+          if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < reach * reach)
+            seconds.push_back(j);
         }
-      std::sort(row.begin(), row.end());
-      firsts[k].insert(firsts[k].end(), row.size(), static_cast<Index>(i));
-      seconds[k].insert(seconds[k].end(), row.begin(), row.end());
+      std::sort(seconds.begin() + static_cast<std::ptrdiff_t>(row_begin), seconds.end());
+      firsts.resize(seconds.size(), static_cast<Index>(i));
     }
   }
   first_.clear();
   second_.clear();
   for (std::size_t k = 0; k < chunks; ++k) {
-    first_.insert(first_.end(), firsts[k].begin(), firsts[k].end());
-    second_.insert(second_.end(), seconds[k].begin(), seconds[k].end());
+    first_.insert(first_.end(), chunk_first_[k].begin(), chunk_first_[k].end());
+    second_.insert(second_.end(), chunk_second_[k].begin(), chunk_second_[k].end());
   }
   position_at_build_ = p.position;
   diameter_at_build_ = p.diameter;

@@ -40,6 +40,13 @@ struct ContactTable {
     twist_angle[c] = 0.0;
     contact_radius[c] = 0.0;
   }
+
+ private:
+  // assign_pairs writes the new history here, then swaps: the arrays of the
+  // list before last are reused (fresh memory costs a page fault per 4 KB
+  // on first touch, several microseconds in a VM: more than the merge).
+  std::vector<Vec3> spare_tangential_, spare_rolling_;
+  std::vector<Real> spare_twist_, spare_radius_;
 };
 
 }  // namespace granheat

@@ -17,6 +17,7 @@
 // boundary (so shifted columns need no special case in the criterion).
 // The cell search across the y boundary visits the x columns under the shifted
 // image (up to four), for any offset in [0, Lx).
+#include <cstdint>
 #include <vector>
 
 #include "granheat/cell/lees_edwards_cell.hpp"
@@ -96,8 +97,15 @@ class NeighborList {
   Vec3 length_at_build_ = Vec3::Ones();
   Real shear_at_build_ = 0.0;
   long builds_ = 0;
-  // Scratch (kept to avoid reallocation).
+  // Scratch, kept so that a rebuild reuses its memory (fresh memory costs a
+  // page fault per 4 KB on first touch, several microseconds in a VM).
   std::vector<Index> cell_head_, cell_next_;
+  std::vector<int> grain_cell_;
+  // The cells each cell's grains search, kMaxStencil places per cell.
+  static constexpr std::size_t kMaxStencil = 36;  // 3 rows x up to 4 columns x 3 layers
+  std::vector<int> stencil_;
+  std::vector<std::uint8_t> stencil_size_;
+  std::vector<std::vector<Index>> chunk_first_, chunk_second_;  // per thread chunk
 };
 
 }  // namespace granheat
