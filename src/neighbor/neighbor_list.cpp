@@ -45,24 +45,34 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
   auto flat = [&](int cx, int cy, int cz) { return (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx; };
 
   const std::size_t n = p.size();
-  cell_head_.assign(ncells, -1);
-  cell_next_.assign(n, -1);
   grain_cell_.resize(n);
+  cell_start_.assign(ncells + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = p.position[i];
     const std::size_t c =
         flat(cell_index(x.x(), w.x(), nc[0]), cell_index(x.y(), w.y(), nc[1]), cell_index(x.z(), w.z(), nc[2]));
     grain_cell_[i] = static_cast<int>(c);
-    cell_next_[i] = cell_head_[c];
-    cell_head_[c] = static_cast<Index>(i);
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_grains_.resize(n);
+  {
+    // cell_start_[c] is the next free place of cell c while filling, then
+    // the end of c, which is the start of c + 1: shifted back below.
+    for (std::size_t i = 0; i < n; ++i)
+      cell_grains_[static_cast<std::size_t>(cell_start_[static_cast<std::size_t>(grain_cell_[i])]++)] =
+          static_cast<Index>(i);
+    for (std::size_t c = ncells; c > 0; --c) cell_start_[c] = cell_start_[c - 1];
+    cell_start_[0] = 0;
   }
 
   // Stencil of each cell: the cells that can hold a j within r of any point of
-  // it, ascending and deduplicated (small cells counts wrap onto themselves).
-  // At most kMaxStencil: the cells are at least r wide, so a shifted row
-  // spans at most 4 columns.
-  stencil_.resize(ncells * kMaxStencil);
-  stencil_size_.resize(ncells);
+  // it, ascending and deduplicated (small cells counts wrap onto themselves),
+  // stored as runs of consecutive cell indices, whose grains are contiguous
+  // in cell_grains_. At most kMaxStencil cells: the cells are at least r
+  // wide, so a shifted row spans at most 4 columns.
+  stencil_.resize(ncells * 2 * kMaxStencil);
+  stencil_runs_.resize(ncells);
   const Real s = cell.shear_offset();
   const int team = std::max(1, threads);
 #pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
@@ -70,7 +80,7 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
     for (int cy = 0; cy < nc[1]; ++cy)
       for (int cx = 0; cx < nc[0]; ++cx) {
         const std::size_t cell_at = flat(cx, cy, cz);
-        int* st = stencil_.data() + cell_at * kMaxStencil;
+        std::array<int, kMaxStencil> st{};
         std::size_t count = 0;
         for (int dy = -1; dy <= 1; ++dy) {
           const int ty = cy + dy;
@@ -94,16 +104,32 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
               st[count++] = static_cast<int>(flat(wx, wy, wz));
             }
         }
-        std::sort(st, st + count);
-        stencil_size_[cell_at] = static_cast<std::uint8_t>(std::unique(st, st + count) - st);
+        std::sort(st.begin(), st.begin() + static_cast<std::ptrdiff_t>(count));
+        count = static_cast<std::size_t>(std::unique(st.begin(), st.begin() + static_cast<std::ptrdiff_t>(count)) -
+                                         st.begin());
+        int* runs = stencil_.data() + cell_at * 2 * kMaxStencil;
+        std::size_t m = 0;
+        for (std::size_t q = 0; q < count; ++q) {
+          if (m > 0 && runs[2 * m - 1] + 1 == st[q]) {
+            runs[2 * m - 1] = st[q];
+          } else {
+            runs[2 * m] = runs[2 * m + 1] = st[q];
+            ++m;
+          }
+        }
+        stencil_runs_[cell_at] = static_cast<std::uint8_t>(m);
       }
 
   // The pairs of grains [chunk_begin(k), chunk_begin(k + 1)) per chunk, on
   // the threads, concatenated in chunk order: the list does not depend on
-  // the thread count.
+  // the thread count. A candidate is written, and kept by advancing the
+  // row's end only if it is a pair within reach (no branch on that test,
+  // which goes either way).
   const auto chunks = static_cast<std::size_t>(team);
   chunk_first_.resize(chunks);
   chunk_second_.resize(chunks);
+  const Vec3* x = p.position.data();
+  const Real* d = p.diameter.data();
 #pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
   for (std::size_t k = 0; k < chunks; ++k) {
     std::vector<Index>& firsts = chunk_first_[k];
@@ -111,19 +137,34 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
     firsts.clear();
     seconds.clear();
     for (std::size_t i = chunk_begin(n, chunks, k); i < chunk_begin(n, chunks, k + 1); ++i) {
-      const std::size_t row_begin = seconds.size();
       const auto ci = static_cast<std::size_t>(grain_cell_[i]);
-      const int* st = stencil_.data() + ci * kMaxStencil;
-      for (const int* c = st; c != st + stencil_size_[ci]; ++c)
-        for (Index j = cell_head_[static_cast<std::size_t>(*c)]; j >= 0; j = cell_next_[static_cast<std::size_t>(j)]) {
-          if (static_cast<std::size_t>(j) <= i) continue;
+      const int* runs = stencil_.data() + ci * 2 * kMaxStencil;
+      const std::size_t nruns = stencil_runs_[ci];
+      std::size_t candidates = 0;
+      for (std::size_t q = 0; q < nruns; ++q)
+        candidates += static_cast<std::size_t>(cell_start_[static_cast<std::size_t>(runs[2 * q + 1]) + 1] -
+                                               cell_start_[static_cast<std::size_t>(runs[2 * q])]);
+      const std::size_t row_begin = seconds.size();
+      seconds.resize(row_begin + candidates);
+      Index* row = seconds.data() + row_begin;
+      std::size_t kept = 0;
+      const auto self = static_cast<Index>(i);
+      for (std::size_t q = 0; q < nruns; ++q) {
+        const Index from = cell_start_[static_cast<std::size_t>(runs[2 * q])];
+        const Index to = cell_start_[static_cast<std::size_t>(runs[2 * q + 1]) + 1];
+        for (Index g = from; g < to; ++g) {
+          const Index j = cell_grains_[static_cast<std::size_t>(g)];
+          const auto uj = static_cast<std::size_t>(j);
           // The pair's own reach plus the skin (at most the cells' radius).
-          const Real reach = 0.5 * (p.diameter[i] + p.diameter[static_cast<std::size_t>(j)]) + skin_;
-          if (cell.nearest_image(p.position[i], p.position[j]).branch.squaredNorm() < reach * reach)
-            seconds.push_back(j);
+          const Real reach = 0.5 * (d[i] + d[uj]) + skin_;
+          const bool near = cell.nearest_image(x[i], x[uj]).branch.squaredNorm() < reach * reach;
+          row[kept] = j;
+          kept += static_cast<std::size_t>(near & (j > self));
         }
-      std::sort(seconds.begin() + static_cast<std::ptrdiff_t>(row_begin), seconds.end());
-      firsts.resize(seconds.size(), static_cast<Index>(i));
+      }
+      std::sort(row, row + kept);
+      seconds.resize(row_begin + kept);
+      firsts.resize(seconds.size(), self);
     }
   }
   first_.clear();

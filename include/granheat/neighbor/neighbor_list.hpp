@@ -99,12 +99,15 @@ class NeighborList {
   long builds_ = 0;
   // Scratch, kept so that a rebuild reuses its memory (fresh memory costs a
   // page fault per 4 KB on first touch, several microseconds in a VM).
-  std::vector<Index> cell_head_, cell_next_;
+  // The grains by cell (a counting sort, ascending index in each cell):
+  // cell c holds cell_grains_[cell_start_[c] .. cell_start_[c + 1]).
+  std::vector<Index> cell_start_, cell_grains_;
   std::vector<int> grain_cell_;
-  // The cells each cell's grains search, kMaxStencil places per cell.
+  // The cells each cell's grains search, as runs of consecutive cell
+  // indices (first, last), at most kMaxStencil per cell.
   static constexpr std::size_t kMaxStencil = 36;  // 3 rows x up to 4 columns x 3 layers
-  std::vector<int> stencil_;
-  std::vector<std::uint8_t> stencil_size_;
+  std::vector<int> stencil_;                      // 2 * kMaxStencil per cell
+  std::vector<std::uint8_t> stencil_runs_;
   std::vector<std::vector<Index>> chunk_first_, chunk_second_;  // per thread chunk
 };
 
