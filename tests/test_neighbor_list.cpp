@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "granheat/core/error.hpp"
@@ -339,6 +342,74 @@ Particles history_grains(const Vec3& origin) {
 }
 
 }  // namespace
+
+// assign_pairs merges in place (forward for pairs that move to a lower or
+// the same slot, backward for those that move up): against a map from pair
+// to history, for new lists that grow, shrink, shift both ways at once, keep
+// nothing or everything, and for the table's own arrays as the new list.
+TEST(ContactTable, AssignPairsKeepsTheHistoryOfSurvivingPairs) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<Real> u(-1.0, 1.0);
+  using Pair = std::pair<Index, Index>;
+  auto random_pairs = [&](int grains, double keep) {
+    std::vector<Pair> v;
+    std::bernoulli_distribution take(keep);
+    for (Index i = 0; i < grains; ++i)
+      for (Index j = i + 1; j < grains; ++j)
+        if (take(rng)) v.emplace_back(i, j);
+    return v;
+  };
+  auto set_pairs = [](ContactTable& t, const std::vector<Pair>& v) {
+    std::vector<Index> f, s;
+    for (const auto& [i, j] : v) {
+      f.push_back(i);
+      s.push_back(j);
+    }
+    t.assign_pairs(f, s);
+  };
+  long survived = 0, trials = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int grains = 2 + trial % 40;
+    ContactTable table;
+    set_pairs(table, random_pairs(grains, 0.05 + 0.9 * (trial % 7) / 6.0));
+    std::map<Pair, std::tuple<Vec3, Vec3, Real, Real>> history;
+    for (std::size_t c = 0; c < table.size(); ++c) {
+      table.tangential_displacement[c] = Vec3(u(rng), u(rng), u(rng));
+      table.rolling_angle[c] = Vec3(u(rng), u(rng), u(rng));
+      table.twist_angle[c] = u(rng);
+      table.contact_radius[c] = 1.0 + u(rng);
+      history[{table.first[c], table.second[c]}] = {table.tangential_displacement[c], table.rolling_angle[c],
+                                                    table.twist_angle[c], table.contact_radius[c]};
+    }
+    const std::vector<Pair> next = random_pairs(grains, 0.05 + 0.9 * (trial % 5) / 4.0);
+    if (trial % 11 == 0) {  // the table's own arrays as the new list: nothing changes
+      table.assign_pairs(table.first, table.second);
+    } else {
+      set_pairs(table, next);
+      ASSERT_EQ(table.size(), next.size());
+    }
+    for (std::size_t c = 0; c < table.size(); ++c) {
+      const Pair key{table.first[c], table.second[c]};
+      if (trial % 11 != 0) ASSERT_EQ(key, next[c]);
+      const auto it = history.find(key);
+      if (it == history.end()) {
+        EXPECT_EQ(table.tangential_displacement[c], Vec3::Zero());
+        EXPECT_EQ(table.rolling_angle[c], Vec3::Zero());
+        EXPECT_EQ(table.twist_angle[c], 0.0);
+        EXPECT_EQ(table.contact_radius[c], 0.0);
+        continue;
+      }
+      ++survived;
+      const auto& [t, r, tw, a] = it->second;
+      ASSERT_EQ(table.tangential_displacement[c], t) << "trial " << trial << " slot " << c;
+      ASSERT_EQ(table.rolling_angle[c], r);
+      ASSERT_EQ(table.twist_angle[c], tw);
+      ASSERT_EQ(table.contact_radius[c], a);
+    }
+    ++trials;
+  }
+  EXPECT_GT(survived, 20 * trials);
+}
 
 TEST(ContactHistory, SurvivesRebuildsAndLeesEdwardsWrap) {
   const Real dt = 0.01;

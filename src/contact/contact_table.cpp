@@ -34,50 +34,75 @@ void ContactTable::renumber(const std::vector<std::size_t>& new_index) {
 
 namespace {
 
-// v = m copies of `value`, growing the capacity with some headroom (a list
-// that grows by a few pairs then reuses it).
+// Resizes v to m, growing the capacity with some headroom (a list that
+// grows by a few pairs then reuses it).
 template <class T>
-void assign_with_headroom(std::vector<T>& v, std::size_t m, const T& value) {
+void resize_with_headroom(std::vector<T>& v, std::size_t m) {
   if (v.capacity() < m) v.reserve(m + m / 8);
-  v.assign(m, value);
-}
-
-template <class T>
-void copy_with_headroom(std::vector<T>& v, const std::vector<T>& from) {
-  if (v.capacity() < from.size()) v.reserve(from.size() + from.size() / 8);
-  v.assign(from.begin(), from.end());
+  v.resize(m);
 }
 
 }  // namespace
 
 void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second) {
-  const std::size_t m = new_first.size();
-  std::vector<Vec3>& td = spare_tangential_;
-  std::vector<Vec3>& ra = spare_rolling_;
-  std::vector<Real>& ta = spare_twist_;
-  std::vector<Real>& cr = spare_radius_;
-  assign_with_headroom(td, m, Vec3(Vec3::Zero()));
-  assign_with_headroom(ra, m, Vec3(Vec3::Zero()));
-  assign_with_headroom(ta, m, 0.0);
-  assign_with_headroom(cr, m, 0.0);
-  std::size_t old = 0;
-  const std::size_t n_old = first.size();
+  // New slot c takes the history of old slot o(c), the same pair, if there
+  // is one; o increases with c. In place: first the slots with o(c) >= c in
+  // ascending c (each reads at or beyond where anything has been written),
+  // then those with o(c) < c in descending c (likewise from the other end;
+  // a slot of the first kind is never the source of one of the second: c1
+  // = o(c) < c would give o(c1) < o(c) = c1), then zeros in the new pairs.
+  const std::size_t m = new_first.size(), n_old = first.size();
+  const std::size_t room = std::max(m, n_old);
+  resize_with_headroom(tangential_displacement, room);
+  resize_with_headroom(rolling_angle, room);
+  resize_with_headroom(twist_angle, room);
+  resize_with_headroom(contact_radius, room);
+  auto before = [&](std::size_t o, std::size_t c) {  // old pair o sorts before new pair c
+    return first[o] < new_first[c] || (first[o] == new_first[c] && second[o] < new_second[c]);
+  };
+  auto same = [&](std::size_t o, std::size_t c) { return first[o] == new_first[c] && second[o] == new_second[c]; };
+  auto move = [&](std::size_t o, std::size_t c) {
+    tangential_displacement[c] = tangential_displacement[o];
+    rolling_angle[c] = rolling_angle[o];
+    twist_angle[c] = twist_angle[o];
+    contact_radius[c] = contact_radius[o];
+  };
+  // Which new slots found their pair (the zeros go to the others at the end).
+  matched_.assign(m, 0);
+  std::size_t o = 0;
   for (std::size_t c = 0; c < m; ++c) {
-    const Index i = new_first[c], j = new_second[c];
-    while (old < n_old && (first[old] < i || (first[old] == i && second[old] < j))) ++old;
-    if (old < n_old && first[old] == i && second[old] == j) {
-      td[c] = tangential_displacement[old];
-      ra[c] = rolling_angle[old];
-      ta[c] = twist_angle[old];
-      cr[c] = contact_radius[old];
+    while (o < n_old && before(o, c)) ++o;
+    if (o < n_old && same(o, c)) {
+      matched_[c] = 1;
+      if (o >= c) move(o, c);
     }
   }
-  copy_with_headroom(first, new_first);
-  copy_with_headroom(second, new_second);
-  tangential_displacement.swap(td);
-  rolling_angle.swap(ra);
-  twist_angle.swap(ta);
-  contact_radius.swap(cr);
+  o = n_old;
+  for (std::size_t c = m; c-- > 0;) {
+    if (matched_[c] == 0) continue;
+    while (o > 0 && !before(o - 1, c) && !same(o - 1, c)) --o;  // old pairs after new pair c
+    --o;                                                        // the same pair
+    if (o < c) move(o, c);
+  }
+  for (std::size_t c = 0; c < m; ++c)
+    if (matched_[c] == 0) {
+      tangential_displacement[c].setZero();
+      rolling_angle[c].setZero();
+      twist_angle[c] = 0.0;
+      contact_radius[c] = 0.0;
+    }
+  tangential_displacement.resize(m);
+  rolling_angle.resize(m);
+  twist_angle.resize(m);
+  contact_radius.resize(m);
+  if (&new_first != &first) {
+    if (first.capacity() < m) first.reserve(m + m / 8);
+    first.assign(new_first.begin(), new_first.end());
+  }
+  if (&new_second != &second) {
+    if (second.capacity() < m) second.reserve(m + m / 8);
+    second.assign(new_second.begin(), new_second.end());
+  }
 }
 
 }  // namespace granheat

@@ -23,6 +23,85 @@ int cell_index(Real x, Real width, int n) {
   return c;
 }
 
+// The linked cells of a build: nc cells of width w per axis, list radius r,
+// Lees-Edwards offset s.
+struct CellGrid {
+  std::array<int, 3> nc;
+  Vec3 w;
+  Real r, s;
+
+  [[nodiscard]] int flat(int cx, int cy, int cz) const { return (cz * nc[1] + cy) * nc[0] + cx; }
+
+  // Room for the runs of one cell's stencil: at most 3 rows x 4 columns x
+  // 3 layers of cells (the cells are at least r wide, so a row shifted by
+  // the offset spans at most 4 columns), each its own run at worst.
+  static constexpr std::size_t kMaxCells = 36;
+  using Runs = std::array<int, 2 * kMaxCells>;
+
+  // The cells that can hold a j within r of any point of cell c, each once,
+  // as runs of consecutive cell indices (first, last): the grains of a run
+  // are contiguous in the cell-sorted grains. Returns the number of runs.
+  std::size_t stencil_runs(int c, Runs& runs) const {
+    const int nx = nc[0], ny = nc[1], nz = nc[2];
+    const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+    // With at least 4 columns and 3 rows and layers no cell comes twice:
+    // every row of up to 4 columns is one run, or two where it wraps.
+    const bool distinct = nx >= 4 && ny >= 3 && nz >= 3;
+    std::array<int, kMaxCells> cells{};
+    std::size_t m = 0, count = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int ty = cy + dy;
+      // j in row ty is seen through the image k: x_j + k s must lie in
+      // [cx w - r, (cx+1) w + r].
+      const int k = ty < 0 ? -1 : (ty >= ny ? 1 : 0);
+      const int wy = ty - k * ny;
+      int x_lo = cx - 1, x_hi = cx + 1;
+      if (k != 0) {
+        x_lo = static_cast<int>(std::floor((cx * w.x() - r - k * s) / w.x()));
+        x_hi = static_cast<int>(std::floor(((cx + 1) * w.x() + r - k * s) / w.x()));
+      }
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int tz = cz + dz;
+        const int wz = tz < 0 ? tz + nz : (tz >= nz ? tz - nz : tz);
+        if (distinct) {
+          const int len = x_hi - x_lo + 1;  // at most 4
+          const int a = (x_lo % nx + nx) % nx, base = flat(0, wy, wz);
+          if (a + len <= nx) {
+            runs[2 * m] = base + a;
+            runs[2 * m + 1] = base + a + len - 1;
+            ++m;
+          } else {
+            runs[2 * m] = base + a;
+            runs[2 * m + 1] = base + nx - 1;
+            runs[2 * m + 2] = base;
+            runs[2 * m + 3] = base + a + len - nx - 1;
+            m += 2;
+          }
+          continue;
+        }
+        for (int tx = x_lo; tx <= x_hi; ++tx) {
+          if (count == kMaxCells) throw Error("neighbour list: a cell's stencil exceeds its bound");
+          cells[count++] = flat((tx % nx + nx) % nx, wy, wz);
+        }
+      }
+    }
+    if (distinct) return m;
+    // Small cell counts wrap onto themselves: each cell once, ascending, in runs.
+    std::sort(cells.begin(), cells.begin() + static_cast<std::ptrdiff_t>(count));
+    count = static_cast<std::size_t>(std::unique(cells.begin(), cells.begin() + static_cast<std::ptrdiff_t>(count)) -
+                                     cells.begin());
+    for (std::size_t q = 0; q < count; ++q) {
+      if (m > 0 && runs[2 * m - 1] + 1 == cells[q]) {
+        runs[2 * m - 1] = cells[q];
+      } else {
+        runs[2 * m] = runs[2 * m + 1] = cells[q];
+        ++m;
+      }
+    }
+    return m;
+  }
+};
+
 }  // namespace
 
 void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int threads) {
@@ -42,15 +121,15 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
     w[a] = L[a] / nc[a];
   }
   const std::size_t ncells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
-  auto flat = [&](int cx, int cy, int cz) { return (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx; };
+  const CellGrid grid{nc, w, r, cell.shear_offset()};
 
   const std::size_t n = p.size();
   grain_cell_.resize(n);
   cell_start_.assign(ncells + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = p.position[i];
-    const std::size_t c =
-        flat(cell_index(x.x(), w.x(), nc[0]), cell_index(x.y(), w.y(), nc[1]), cell_index(x.z(), w.z(), nc[2]));
+    const auto c = static_cast<std::size_t>(
+        grid.flat(cell_index(x.x(), w.x(), nc[0]), cell_index(x.y(), w.y(), nc[1]), cell_index(x.z(), w.z(), nc[2])));
     grain_cell_[i] = static_cast<int>(c);
     ++cell_start_[c + 1];
   }
@@ -66,59 +145,7 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
     cell_start_[0] = 0;
   }
 
-  // Stencil of each cell: the cells that can hold a j within r of any point of
-  // it, ascending and deduplicated (small cells counts wrap onto themselves),
-  // stored as runs of consecutive cell indices, whose grains are contiguous
-  // in cell_grains_. At most kMaxStencil cells: the cells are at least r
-  // wide, so a shifted row spans at most 4 columns.
-  stencil_.resize(ncells * 2 * kMaxStencil);
-  stencil_runs_.resize(ncells);
-  const Real s = cell.shear_offset();
   const int team = std::max(1, threads);
-#pragma omp parallel for schedule(static) num_threads(team) if (team > 1)
-  for (int cz = 0; cz < nc[2]; ++cz)
-    for (int cy = 0; cy < nc[1]; ++cy)
-      for (int cx = 0; cx < nc[0]; ++cx) {
-        const std::size_t cell_at = flat(cx, cy, cz);
-        std::array<int, kMaxStencil> st{};
-        std::size_t count = 0;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int ty = cy + dy;
-          // j in row ty is seen through the image k: x_j + k s must lie in
-          // [cx w - r, (cx+1) w + r].
-          const int k = ty < 0 ? -1 : (ty >= nc[1] ? 1 : 0);
-          const int wy = (ty % nc[1] + nc[1]) % nc[1];
-          int x_lo, x_hi;
-          if (k == 0) {
-            x_lo = cx - 1;
-            x_hi = cx + 1;
-          } else {
-            x_lo = static_cast<int>(std::floor((cx * w.x() - r - k * s) / w.x()));
-            x_hi = static_cast<int>(std::floor(((cx + 1) * w.x() + r - k * s) / w.x()));
-          }
-          for (int tx = x_lo; tx <= x_hi; ++tx)
-            for (int dz = -1; dz <= 1; ++dz) {
-              const int wx = (tx % nc[0] + nc[0]) % nc[0];
-              const int wz = ((cz + dz) % nc[2] + nc[2]) % nc[2];
-              if (count == kMaxStencil) throw Error("neighbour list: a cell's stencil exceeds its bound");
-              st[count++] = static_cast<int>(flat(wx, wy, wz));
-            }
-        }
-        std::sort(st.begin(), st.begin() + static_cast<std::ptrdiff_t>(count));
-        count = static_cast<std::size_t>(std::unique(st.begin(), st.begin() + static_cast<std::ptrdiff_t>(count)) -
-                                         st.begin());
-        int* runs = stencil_.data() + cell_at * 2 * kMaxStencil;
-        std::size_t m = 0;
-        for (std::size_t q = 0; q < count; ++q) {
-          if (m > 0 && runs[2 * m - 1] + 1 == st[q]) {
-            runs[2 * m - 1] = st[q];
-          } else {
-            runs[2 * m] = runs[2 * m + 1] = st[q];
-            ++m;
-          }
-        }
-        stencil_runs_[cell_at] = static_cast<std::uint8_t>(m);
-      }
 
   // The pairs of grains [chunk_begin(k), chunk_begin(k + 1)) per chunk, on
   // the threads, concatenated in chunk order: the list does not depend on
@@ -134,12 +161,17 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
   for (std::size_t k = 0; k < chunks; ++k) {
     std::vector<Index>& firsts = chunk_first_[k];
     std::vector<Index>& seconds = chunk_second_[k];
+    CellGrid::Runs runs{};
+    std::size_t nruns = 0;
+    int stencil_cell = -1;
     firsts.clear();
     seconds.clear();
     for (std::size_t i = chunk_begin(n, chunks, k); i < chunk_begin(n, chunks, k + 1); ++i) {
-      const auto ci = static_cast<std::size_t>(grain_cell_[i]);
-      const int* runs = stencil_.data() + ci * 2 * kMaxStencil;
-      const std::size_t nruns = stencil_runs_[ci];
+      // The stencil of i's cell (the last grain's, often the same cell).
+      if (grain_cell_[i] != stencil_cell) {
+        stencil_cell = grain_cell_[i];
+        nruns = grid.stencil_runs(stencil_cell, runs);
+      }
       std::size_t candidates = 0;
       for (std::size_t q = 0; q < nruns; ++q)
         candidates += static_cast<std::size_t>(cell_start_[static_cast<std::size_t>(runs[2 * q + 1]) + 1] -

@@ -7,6 +7,7 @@
 // pass, carrying the history of pairs present in both. A pair that left the
 // list was beyond cutoff + skin, hence not in contact, so its history is
 // correctly forgotten. History is also reset when a pair separates.
+#include <cstdint>
 #include <vector>
 
 #include "granheat/core/types.hpp"
@@ -23,7 +24,9 @@ struct ContactTable {
   [[nodiscard]] std::size_t size() const { return first.size(); }
 
   // Replace the pair list by (new_first, new_second), both sorted by
-  // (first, second), keeping history of surviving pairs.
+  // (first, second), keeping history of surviving pairs. In place, in the
+  // arrays' own memory (fresh memory costs a page fault per 4 KB on first
+  // touch, several microseconds in a VM: more than the merge itself).
   void assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second);
 
   // The grains were renumbered, old index g -> new_index[g]: every pair
@@ -42,11 +45,7 @@ struct ContactTable {
   }
 
  private:
-  // assign_pairs writes the new history here, then swaps: the arrays of the
-  // list before last are reused (fresh memory costs a page fault per 4 KB
-  // on first touch, several microseconds in a VM: more than the merge).
-  std::vector<Vec3> spare_tangential_, spare_rolling_;
-  std::vector<Real> spare_twist_, spare_radius_;
+  std::vector<std::uint8_t> matched_;  // assign_pairs: which new slots found their old pair
 };
 
 }  // namespace granheat

@@ -103,11 +103,6 @@ class NeighborList {
   // cell c holds cell_grains_[cell_start_[c] .. cell_start_[c + 1]).
   std::vector<Index> cell_start_, cell_grains_;
   std::vector<int> grain_cell_;
-  // The cells each cell's grains search, as runs of consecutive cell
-  // indices (first, last), at most kMaxStencil per cell.
-  static constexpr std::size_t kMaxStencil = 36;  // 3 rows x up to 4 columns x 3 layers
-  std::vector<int> stencil_;                      // 2 * kMaxStencil per cell
-  std::vector<std::uint8_t> stencil_runs_;
   std::vector<std::vector<Index>> chunk_first_, chunk_second_;  // per thread chunk
 };
 
