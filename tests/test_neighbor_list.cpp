@@ -6,9 +6,9 @@
 
 #include <cmath>
 #include <map>
-#include <tuple>
 #include <random>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
