@@ -37,9 +37,22 @@ namespace {
 // Resizes v to m, growing the capacity with some headroom (a list that
 // grows by a few pairs then reuses it).
 template <class T>
-void resize_with_headroom(std::vector<T>& v, std::size_t m) {
+void reserve_with_headroom(std::vector<T>& v, std::size_t m) {
   if (v.capacity() < m) v.reserve(m + m / 8);
+}
+
+template <class T>
+void resize_with_headroom(std::vector<T>& v, std::size_t m) {
+  reserve_with_headroom(v, m);
   v.resize(m);
+}
+
+// to = from (unless they are the same vector), with headroom.
+template <class T>
+void copy_with_headroom(std::vector<T>& to, const std::vector<T>& from) {
+  if (&to == &from) return;
+  reserve_with_headroom(to, from.size());
+  to.assign(from.begin(), from.end());
 }
 
 }  // namespace
@@ -85,24 +98,13 @@ void ContactTable::assign_pairs(const std::vector<Index>& new_first, const std::
     if (o < c) move(o, c);
   }
   for (std::size_t c = 0; c < m; ++c)
-    if (matched_[c] == 0) {
-      tangential_displacement[c].setZero();
-      rolling_angle[c].setZero();
-      twist_angle[c] = 0.0;
-      contact_radius[c] = 0.0;
-    }
+    if (matched_[c] == 0) reset_history(c);
   tangential_displacement.resize(m);
   rolling_angle.resize(m);
   twist_angle.resize(m);
   contact_radius.resize(m);
-  if (&new_first != &first) {
-    if (first.capacity() < m) first.reserve(m + m / 8);
-    first.assign(new_first.begin(), new_first.end());
-  }
-  if (&new_second != &second) {
-    if (second.capacity() < m) second.reserve(m + m / 8);
-    second.assign(new_second.begin(), new_second.end());
-  }
+  copy_with_headroom(first, new_first);
+  copy_with_headroom(second, new_second);
 }
 
 }  // namespace granheat

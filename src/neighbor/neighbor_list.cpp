@@ -134,16 +134,14 @@ void NeighborList::build(const Particles& p, const LeesEdwardsCell& cell, int th
     ++cell_start_[c + 1];
   }
   for (std::size_t c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
+  // cell_start_[c] is the next free place of cell c while filling, then
+  // the end of c, which is the start of c + 1: shifted back after.
   cell_grains_.resize(n);
-  {
-    // cell_start_[c] is the next free place of cell c while filling, then
-    // the end of c, which is the start of c + 1: shifted back below.
-    for (std::size_t i = 0; i < n; ++i)
-      cell_grains_[static_cast<std::size_t>(cell_start_[static_cast<std::size_t>(grain_cell_[i])]++)] =
-          static_cast<Index>(i);
-    for (std::size_t c = ncells; c > 0; --c) cell_start_[c] = cell_start_[c - 1];
-    cell_start_[0] = 0;
-  }
+  for (std::size_t i = 0; i < n; ++i)
+    cell_grains_[static_cast<std::size_t>(cell_start_[static_cast<std::size_t>(grain_cell_[i])]++)] =
+        static_cast<Index>(i);
+  for (std::size_t c = ncells; c > 0; --c) cell_start_[c] = cell_start_[c - 1];
+  cell_start_[0] = 0;
 
   const int team = std::max(1, threads);
 

@@ -37,8 +37,8 @@ struct ThreadedPassRequest {
 
 // From this many grains on, Simulation asks the pass to prefetch the rows.
 // Measured with granheat_bench hertz_heat, 1 thread (docs/bench.md, sixth
-// round): 1e4 grains 2-4 % slower with it, 2e4 the same, 4e4 and 1e5 4-10 %
-// faster.
+// round): 1e4 grains 2-4 % slower with it, 2e4 the same, 4e4 1-2 % faster,
+// 1e5 3 % faster on a quiet host and 10-15 % under memory load.
 inline constexpr std::size_t kPrefetchRowsFromGrains = 30000;
 
 class ThreadedContactPass {
