@@ -21,7 +21,7 @@ set(GRANHEAT_MPI AUTO CACHE STRING "MPI batch mode: AUTO (if MPI is found), ON, 
 set_property(CACHE GRANHEAT_MPI PROPERTY STRINGS AUTO ON OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode sunlinsolklu sunmatrixsparse nvecserial)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode sunlinsolklu sunlinsolspgmr sunmatrixsparse nvecserial)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -75,7 +75,7 @@ target_include_directories(granheat_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(granheat_core PUBLIC GRANHEAT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(granheat_core PUBLIC
   Eigen3::Eigen
-  SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
+  SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
   ${HDF5_C_LIBRARIES}
   tomlplusplus::tomlplusplus
   OpenMP::OpenMP_CXX)

@@ -55,6 +55,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
@@ -255,6 +256,10 @@ int main(int argc, char** argv) {
                  "write the packing used (after replication/generation) as a LAMMPS data file");
   app.add_option("--shear-rate", shear_rate, "gamma_dot of the sheared variants [1/s]")->capture_default_str();
   app.add_flag("--timers", timers, "print granheat's phase timers of the timed segment");
+  std::vector<std::string> overrides;
+  app.add_option("--set", overrides,
+                 "KEY=VALUE config override on top of the variant's config, as for granheat run "
+                 "(e.g. --set 'thermal.integrator=\"cvode\"' with a heat variant)");
   CLI11_PARSE(app, argc, argv);
 
   const auto variant =
@@ -301,7 +306,7 @@ int main(int argc, char** argv) {
     }
 
     const granheat::Config config =
-        granheat::parse_config(toml_config(*variant, n, threads, seed, shear_rate), {}, "<bench config>");
+        granheat::parse_config(toml_config(*variant, n, threads, seed, shear_rate), overrides, "<bench config>");
     granheat::Simulation sim(config, std::move(particles), cell);
     sim.set_phase(granheat::SimulationPhase::Static);
     sim.set_time_step(kTimeStep);
@@ -355,6 +360,14 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "  %-15s %8.3f s  %5.1f%%\n", std::string(granheat::kPhaseNames[p]).c_str(), sec,
                        wall > 0 ? 100.0 * sec / wall : 0.0);
       }
+    }
+    if (timers && sim.thermal_integrator()) {
+      const granheat::ThermalStats& st = sim.thermal_integrator()->stats();
+      std::fprintf(stderr,
+                   "  thermal (%s, whole run): %ld calls, %ld steps, %ld rhs evaluations, %ld linear-solver setups, "
+                   "%ld Jacobian-vector products\n",
+                   sim.thermal_integrator()->name().c_str(), st.calls, st.steps, st.rhs_evaluations, st.linear_setups,
+                   st.jacobian_products);
     }
     std::printf(
         "BENCH code=granheat variant=%s threads=%d grains=%ld steps=%ld warmup=%ld wall_s=%.6f cpu_s=%.6f "

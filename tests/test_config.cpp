@@ -55,6 +55,7 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.thermal.time_scale, b.thermal.time_scale);
   EXPECT_EQ(a.thermal.relative_tolerance, b.thermal.relative_tolerance);
   EXPECT_EQ(a.thermal.absolute_tolerance, b.thermal.absolute_tolerance);
+  EXPECT_EQ(a.thermal.linear_solver, b.thermal.linear_solver);
   EXPECT_EQ(a.output.file, b.output.file);
   EXPECT_EQ(a.output.every_strain, b.output.every_strain);
   EXPECT_EQ(a.output.snapshot_every_strain, b.output.snapshot_every_strain);
@@ -111,6 +112,7 @@ measure_tensor = false
 time_scale = 0.1
 relative_tolerance = 1e-8
 absolute_tolerance = 1e-12
+linear_solver = "klu"
 
 [output]
 file = "run.h5"
@@ -169,6 +171,7 @@ TEST(ConfigParse, FullConfig) {
   EXPECT_EQ(c.thermal.time_scale, 0.1);
   EXPECT_EQ(c.thermal.relative_tolerance, 1e-8);
   EXPECT_EQ(c.thermal.absolute_tolerance, 1e-12);
+  EXPECT_EQ(c.thermal.linear_solver, "klu");
   EXPECT_EQ(c.output.file, "run.h5");
   EXPECT_EQ(c.output.every_strain, 0.05);
   EXPECT_EQ(c.output.snapshot_every_strain, 0.0);
@@ -214,7 +217,7 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
     const bool unset_optional = name == "normal_stress" || name == "shear_rate";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 63u);
+  EXPECT_EQ(config_keys().size(), 64u);
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {
@@ -361,6 +364,11 @@ TEST(ConfigErrors, TableOfBadInputs) {
        {},
        "thermal.integrator",
        "must be one of \"explicit\", \"cvode\", \"steady\", got \"rk4\""},
+      {"bad linear solver",
+       "thermal.linear_solver = \"lu\"\n",
+       {},
+       "thermal.linear_solver",
+       "must be one of \"gmres\", \"klu\", got \"lu\""},
       // contradictions
       {"kappa and normal_stress",
        "[loading]\nkappa = 1e-3\nnormal_stress = 1.0\n",

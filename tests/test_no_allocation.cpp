@@ -1,9 +1,9 @@
 // No heap allocation in the step loop: between neighbour-list rebuilds (and
 // spatial sorts) a time step reuses every buffer, with the thermal model on
-// or off, the fused explicit conduction or the network path, on one thread
-// or several. The test binary counts every operator new. (Not covered: the
-// CVODE integrator, which assembles its sparse Jacobian with Eigen's
-// setFromTriplets at every solve, about 6 allocations per step.)
+// or off, the fused explicit conduction, the network path or CVODE with its
+// matrix-free SPGMR, on one thread or several. The test binary counts every
+// operator new. (Not covered: CVODE with KLU, which assembles its sparse
+// Jacobian with Eigen's setFromTriplets at every solve.)
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -101,7 +101,9 @@ INSTANTIATE_TEST_SUITE_P(
         StepCase{"shear_heating", {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "heating.shear_heating=true"}},
         // the network recorded in the pass, integrated on it (explicit, sub-cycled)
         StepCase{"network_path",
-                 {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.substeps=3", "numerics.threads=2"}}),
+                 {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.substeps=3", "numerics.threads=2"}},
+        StepCase{"cvode_gmres",
+                 {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.integrator=\"cvode\""}}),
     [](const ::testing::TestParamInfo<StepCase>& info) { return std::string(info.param.name); });
 
 // A neighbour-list rebuild (the list, then the table's merge of history)

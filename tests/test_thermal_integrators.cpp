@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "granheat/core/error.hpp"
@@ -107,16 +108,27 @@ TEST(ThermalTwoGrains, ExplicitConvergesToTheExponentialAtFirstOrder) {
   EXPECT_NEAR(e1 / e2, 2.0, 0.05);
 }
 
-TEST(ThermalTwoGrains, CvodeFollowsTheExponentialToItsTolerance) {
+// CVODE's tests run with both ways of solving its Newton systems
+// (thermal.linear_solver): the matrix-free SPGMR (inexact solves, so heat is
+// conserved to the tolerance) and KLU (exact solves: to round-off).
+class CvodeSolver : public ::testing::TestWithParam<CvodeLinearSolver> {
+ protected:
+  static bool exact() { return GetParam() == CvodeLinearSolver::Klu; }
+  // Heat conservation of a call at relative tolerance rtol, per unit heat scale.
+  static Real conservation(Real rtol) { return exact() ? 1e-12 : 0.1 * rtol; }
+};
+
+TEST_P(CvodeSolver, FollowsTheTwoGrainExponentialToItsTolerance) {
   TwoGrains g;
-  CvodeThermalIntegrator cvode(1e-10, 1e-14);
+  const Real rtol = 1e-10;
+  CvodeThermalIntegrator cvode(rtol, 1e-14, GetParam());
   const Real d0 = g.theta1 - g.theta2;
   Real t = 0;
   for (int call = 0; call < 40; ++call) {
     cvode.advance(g.state, g.net, g.x, no_advection(), 0.5);
     t += 0.5;
     EXPECT_NEAR(g.difference(), TwoGrains::exact_difference(t), 1e-8 * d0) << "t = " << t;
-    EXPECT_NEAR(g.weighted_mean(), g.mean, 1e-12);
+    EXPECT_NEAR(g.weighted_mean(), g.mean, conservation(rtol));
   }
   // One long call straight to the steady state.
   TwoGrains h;
@@ -204,20 +216,73 @@ TEST(ThermalConservation, ExplicitConservesHeatToRoundOff) {
   for (std::size_t f = 0; f < 3; ++f) EXPECT_NEAR(r.state.heat(f), heat0[f], 1e-13 * scale[f]) << "field " << f;
 }
 
-TEST(ThermalConservation, CvodeConservesHeatToItsTolerance) {
+TEST_P(CvodeSolver, ConservesHeatToItsTolerance) {
   RandomNetwork r;
   std::vector<Real> heat0, scale;
   for (std::size_t f = 0; f < 3; ++f) {
     heat0.push_back(r.state.heat(f));
     scale.push_back(heat_scale(r.state, f));
   }
-  // Asserted to the tolerance; in fact BDF + Newton with the exact
-  // Jacobian and a direct solve conserves this linear invariant to round-off
-  // (about 1e-15 of the scale here), since 1^T C J = 0.
+  // BDF + Newton with the exact Jacobian and a direct solve conserves this
+  // linear invariant to round-off, since 1^T C J = 0; the Krylov solve to
+  // its linear tolerance, a fraction of rtol.
   const Real rtol = 1e-8;
-  CvodeThermalIntegrator cvode(rtol, 1e-12);
+  CvodeThermalIntegrator cvode(rtol, 1e-12, GetParam());
   for (int call = 0; call < 50; ++call) cvode.advance(r.state, r.net, r.x, no_advection(), 10.0);
-  for (std::size_t f = 0; f < 3; ++f) EXPECT_NEAR(r.state.heat(f), heat0[f], rtol * scale[f]) << "field " << f;
+  for (std::size_t f = 0; f < 3; ++f)
+    EXPECT_NEAR(r.state.heat(f), heat0[f], (exact() ? 1e-13 : 0.1 * rtol) * scale[f]) << "field " << f;
+}
+
+// A stiff network (a call 3000 times the explicit stability bound) against
+// the exact solution theta(t) = exp(J t) theta_0, from the eigenvectors of
+// the symmetric C^-1/2 L C^-1/2 (J = -C^-1 L).
+TEST_P(CvodeSolver, MatchesTheExactSolutionOfAStiffNetwork) {
+  RandomNetwork r;
+  r.state.gradient.assign(3, Vec3::Zero());  // no G . r_c terms: d theta/dt = J theta
+  for (Real& c : r.state.capacity) c *= 1e-3;
+  constexpr Real kStiffness = 3000.0;
+  const Real dt = kStiffness * explicit_stable_step(r.state, r.net);
+  Eigen::MatrixXd l = Eigen::MatrixXd::Zero(r.n, r.n);
+  for (std::size_t c = 0; c < r.net.size(); ++c) {
+    const Index i = r.net.first[c], j = r.net.second[c];
+    const Real h = r.net.conductance[c];
+    l(i, i) += h;
+    l(j, j) += h;
+    l(i, j) -= h;
+    l(j, i) -= h;
+  }
+  Eigen::VectorXd sqrt_c(r.n);
+  for (std::size_t i = 0; i < r.n; ++i) sqrt_c[i] = std::sqrt(r.state.capacity[i]);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(sqrt_c.cwiseInverse().asDiagonal() * l *
+                                                           sqrt_c.cwiseInverse().asDiagonal());
+  auto exact_at = [&](const Eigen::VectorXd& theta0, Real t) -> Eigen::VectorXd {
+    const Eigen::VectorXd decay = (-eig.eigenvalues() * t).array().exp();
+    return sqrt_c.cwiseInverse().asDiagonal() *
+           (eig.eigenvectors() *
+            (decay.asDiagonal() * (eig.eigenvectors().transpose() * (sqrt_c.asDiagonal() * theta0))));
+  };
+  ThermalState start = r.state;
+  CvodeThermalIntegrator cvode(1e-9, 1e-13, GetParam());
+  for (int call = 1; call <= 4; ++call) {
+    cvode.advance(r.state, r.net, r.x, no_advection(), dt);
+    for (std::size_t f = 0; f < 3; ++f) {
+      const Eigen::Map<const Eigen::VectorXd> theta0(start.field(f), static_cast<Eigen::Index>(r.n));
+      const Eigen::VectorXd expected = exact_at(theta0, call * dt);
+      for (std::size_t i = 0; i < r.n; ++i)
+        ASSERT_NEAR(r.state.field(f)[i], expected[static_cast<Eigen::Index>(i)], 1e-6)
+            << "call " << call << ", field " << f << ", grain " << i;
+    }
+  }
+  // A tenth of the explicit integrator's sub-steps at most (it takes
+  // kStiffness / 0.9 per call), and each solver did its kind of work: J v
+  // products (SPGMR) or factorisations (KLU).
+  EXPECT_LT(static_cast<Real>(cvode.stats().steps), 0.1 * 4 * kStiffness / 0.9);
+  if (exact()) {
+    EXPECT_GT(cvode.stats().linear_setups, 0);
+    EXPECT_EQ(cvode.stats().jacobian_products, 0);
+  } else {
+    EXPECT_GT(cvode.stats().jacobian_products, 0);
+  }
 }
 
 // With sources S_i the heat of every field grows by (sum S) t: exactly for
@@ -453,17 +518,17 @@ TEST(ThermalAdvection, IsolatedGrainsFollowMinusGDotV) {
 
 // One CVODE integrator over a changing network (new sparsity, more
 // contacts than its KLU storage) gives what fresh integrators give.
-TEST(ThermalCvode, ReusedIntegratorFollowsNetworkChanges) {
+TEST_P(CvodeSolver, ReusedIntegratorFollowsNetworkChanges) {
   RandomNetwork a;
   std::mt19937_64 rng(99);
   const ThermalNetwork small = random_network(a.n, 5, rng);
   const ThermalNetwork large = random_network(a.n, 300, rng);
   ThermalState reused = a.state, fresh = a.state;
-  CvodeThermalIntegrator one(1e-10, 1e-13);
+  CvodeThermalIntegrator one(1e-10, 1e-13, GetParam());
   int step = 0;
   for (const ThermalNetwork* net : {&small, &large, &small, &large}) {
     one.advance(reused, *net, a.x, no_advection(), 1.5);
-    CvodeThermalIntegrator other(1e-10, 1e-13);
+    CvodeThermalIntegrator other(1e-10, 1e-13, GetParam());
     other.advance(fresh, *net, a.x, no_advection(), 1.5);
     for (std::size_t k = 0; k < fresh.theta.size(); ++k)
       ASSERT_NEAR(reused.theta[k], fresh.theta[k], 1e-8) << "stage " << step << ", unknown " << k;
@@ -471,6 +536,12 @@ TEST(ThermalCvode, ReusedIntegratorFollowsNetworkChanges) {
   }
   EXPECT_EQ(one.stats().calls, 4);
 }
+
+INSTANTIATE_TEST_SUITE_P(LinearSolvers, CvodeSolver,
+                         ::testing::Values(CvodeLinearSolver::Gmres, CvodeLinearSolver::Klu),
+                         [](const ::testing::TestParamInfo<CvodeLinearSolver>& info) {
+                           return std::string(info.param == CvodeLinearSolver::Klu ? "klu" : "gmres");
+                         });
 
 }  // namespace
 }  // namespace granheat

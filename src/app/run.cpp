@@ -172,6 +172,8 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
     if (st.max_substeps > 0)
       log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps, st.min_stable_step);
     if (st.fused_steps > 0) log << format(", %ld calls fused with the contact pass", st.fused_steps);
+    if (st.linear_setups > 0) log << format(", %ld linear-solver setups", st.linear_setups);
+    if (st.jacobian_products > 0) log << format(", %ld Jacobian-vector products", st.jacobian_products);
     log << "\n";
   }
   const double total = sim.timers().total();

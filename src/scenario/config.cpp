@@ -337,6 +337,7 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(thermal, time_scale), positive),
       real(GH_FIELD(thermal, relative_tolerance), positive),
       real(GH_FIELD(thermal, absolute_tolerance), positive),
+      string(GH_FIELD(thermal, linear_solver), one_of({"gmres", "klu"})),
       integer(GH_FIELD(thermal, substeps), closed(0, 1000000)),
       integer(GH_FIELD(thermal, solve_every), closed(1, 1000000000)),
       real(GH_FIELD(thermal, initial_temperature), any),

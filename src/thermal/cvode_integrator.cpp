@@ -1,11 +1,18 @@
-// CVODE (BDF, Newton, KLU) on the frozen conductance network. The state
-// vector wraps ThermalState::theta without a copy; the Jacobian
-// -C^-1 (L + h) is exact and constant over a call, so Newton converges in
-// one iteration and CVODE's step is limited by accuracy only (stiff-safe).
+// CVODE (BDF, Newton) on the frozen conductance network. The state vector
+// wraps ThermalState::theta without a copy. The Jacobian J = -C^-1 (L + h)
+// (L the network's Laplacian, h the ambient conductances) is exact and
+// constant over a call, so CVODE's step is limited by accuracy only
+// (stiff-safe). Newton's linear systems (I - gamma J) x = b are solved by
+//   gmres: SPGMR, matrix-free (J v from the network, O(contacts) per
+//          product) with the diagonal of I - gamma J as preconditioner:
+//          no factorisation, memory and work linear in the grains;
+//   klu:   KLU on the assembled sparse matrix, exact, but its fill-in on a
+//          3D contact network grows faster than the grains (docs/bench.md).
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_klu.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <Eigen/SparseCore>
@@ -27,6 +34,7 @@ void check(int flag, const char* what) {
 
 struct CvodeThermalIntegrator::Impl {
   Real rtol, atol;
+  CvodeLinearSolver kind = CvodeLinearSolver::Gmres;
   SUNContext context = nullptr;
   void* cvode = nullptr;
   N_Vector y = nullptr;
@@ -39,6 +47,9 @@ struct CvodeThermalIntegrator::Impl {
   const std::vector<Vec3>* positions = nullptr;
   const std::vector<Vec3>* advection = nullptr;
   std::vector<Real> rate;
+  // gmres: (sum_c H_c + h_i) / C_i per grain (0 for a fixed grain), so that
+  // J v = -C^-1 (L + h) v and the preconditioner 1 + gamma diag need no matrix.
+  std::vector<Real> diagonal;
   Eigen::SparseMatrix<Real, Eigen::RowMajor, sunindextype> csr;
 
   ~Impl() {
@@ -67,6 +78,54 @@ struct CvodeThermalIntegrator::Impl {
     std::copy(a.innerIndexPtr(), a.innerIndexPtr() + nnz, SM_INDEXVALS_S(j));
     std::copy(a.valuePtr(), a.valuePtr() + nnz, SM_DATA_S(j));
     return 0;
+  }
+
+  // Jv = J v, field by field (J is block diagonal over the fields).
+  static int jacobian_times(N_Vector v, N_Vector jv, realtype, N_Vector, N_Vector, void* user, N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    const ThermalState& s = *self->state;
+    const ThermalNetwork& net = *self->network;
+    const std::size_t n = s.grains;
+    const Real* in = N_VGetArrayPointer(v);
+    Real* out = N_VGetArrayPointer(jv);
+    for (std::size_t f = 0; f < s.fields(); ++f) {
+      const Real* x = in + f * n;
+      Real* y = out + f * n;
+      // -(L + h) x / C = (sum_c H_c (x_j - x_i) - h_i x_i) / C_i: the
+      // exchange terms first, then the diagonal's part from `diagonal`.
+      std::fill(y, y + n, 0.0);
+      for (std::size_t c = 0; c < net.size(); ++c) {
+        const Index i = net.first[c], j = net.second[c];
+        const Real h = net.conductance[c];
+        y[i] += h * x[j];
+        y[j] += h * x[i];
+      }
+      for (std::size_t i = 0; i < n; ++i) y[i] = s.fixed[i] ? 0.0 : y[i] / s.capacity[i] - self->diagonal[i] * x[i];
+    }
+    return 0;
+  }
+
+  // z = P^-1 r with P = diag(I - gamma J) = 1 + gamma diagonal.
+  static int precondition(realtype, N_Vector, N_Vector, N_Vector r, N_Vector z, realtype gamma, realtype, int,
+                          void* user) {
+    auto* self = static_cast<Impl*>(user);
+    const std::size_t n = self->state->grains;
+    const Real* in = N_VGetArrayPointer(r);
+    Real* out = N_VGetArrayPointer(z);
+    for (std::size_t f = 0; f < self->state->fields(); ++f)
+      for (std::size_t i = 0; i < n; ++i) out[f * n + i] = in[f * n + i] / (1.0 + gamma * self->diagonal[i]);
+    return 0;
+  }
+
+  // The diagonal of -J per grain: (sum_c H_c + h_i) / C_i; 0 for fixed grains.
+  void compute_diagonal() {
+    const ThermalState& s = *state;
+    diagonal.assign(s.ambient_conductance.begin(), s.ambient_conductance.end());
+    for (std::size_t c = 0; c < network->size(); ++c) {
+      diagonal[network->first[c]] += network->conductance[c];
+      diagonal[network->second[c]] += network->conductance[c];
+    }
+    for (std::size_t i = 0; i < s.grains; ++i) diagonal[i] = s.fixed[i] ? 0.0 : diagonal[i] / s.capacity[i];
   }
 
   // J = -C^-1 (L + h), block diagonal over the fields; fixed grains: zero rows.
@@ -115,6 +174,26 @@ struct CvodeThermalIntegrator::Impl {
     check(CVodeSetMaxNumSteps(cvode, 100000), "CVodeSetMaxNumSteps");
   }
 
+  // Krylov dimension of SPGMR and its restarts, enough for the stiff cases
+  // of the tests and the benchmark (calls up to 1e4 explicit bounds long).
+  // The linear tolerance is that factor times the Newton tolerance
+  // (CVODE's default 0.05 conserved heat only to ~rtol in the tests; 1e-3
+  // to a tenth of it, at about the same cost in the stiff benchmark).
+  static constexpr int kKrylovDimension = 30;
+  static constexpr int kRestarts = 5;
+  static constexpr Real kLinearTolerance = 1e-3;
+
+  void ensure_gmres() {
+    if (solver) return;
+    solver = SUNLinSol_SPGMR(y, SUN_PREC_LEFT, kKrylovDimension, context);
+    if (!solver) throw NumericalError("CVODE: SPGMR allocation failed");
+    check(SUNLinSol_SPGMRSetMaxRestarts(solver, kRestarts), "SUNLinSol_SPGMRSetMaxRestarts");
+    check(CVodeSetLinearSolver(cvode, solver, nullptr), "CVodeSetLinearSolver");
+    check(CVodeSetJacTimes(cvode, nullptr, jacobian_times), "CVodeSetJacTimes");
+    check(CVodeSetPreconditioner(cvode, nullptr, precondition), "CVodeSetPreconditioner");
+    check(CVodeSetEpsLin(cvode, kLinearTolerance), "CVodeSetEpsLin");
+  }
+
   void ensure_linear_solver(sunindextype nnz) {
     if (solver && nnz <= capacity) {
       check(SUNLinSol_KLUReInit(solver, jacobian, capacity, SUNKLU_REINIT_PARTIAL), "SUNLinSol_KLUReInit");
@@ -126,15 +205,20 @@ struct CvodeThermalIntegrator::Impl {
     jacobian = SUNSparseMatrix(size, size, capacity, CSR_MAT, context);
     solver = SUNLinSol_KLU(y, jacobian, context);
     if (!jacobian || !solver) throw NumericalError("CVODE: KLU allocation failed");
+    // AMD (0), for the symmetric pattern: a factorisation on the benchmark's
+    // 5000-grain network took 0.37 s with it, 1.7 s with KLU's default COLAMD.
+    check(SUNLinSol_KLUSetOrdering(solver, 0), "SUNLinSol_KLUSetOrdering");
     check(CVodeSetLinearSolver(cvode, solver, jacobian), "CVodeSetLinearSolver");
     check(CVodeSetJacFn(cvode, jac), "CVodeSetJacFn");
   }
 };
 
-CvodeThermalIntegrator::CvodeThermalIntegrator(Real relative_tolerance, Real absolute_tolerance)
+CvodeThermalIntegrator::CvodeThermalIntegrator(Real relative_tolerance, Real absolute_tolerance,
+                                               CvodeLinearSolver linear_solver)
     : impl_(std::make_unique<Impl>()) {
   impl_->rtol = relative_tolerance;
   impl_->atol = absolute_tolerance;
+  impl_->kind = linear_solver;
 }
 
 CvodeThermalIntegrator::~CvodeThermalIntegrator() = default;
@@ -147,21 +231,30 @@ void CvodeThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& net,
   m.positions = &x;
   m.advection = &advection;
   m.ensure(s);
-  m.assemble_jacobian();
-  m.ensure_linear_solver(m.csr.nonZeros());
+  if (m.kind == CvodeLinearSolver::Gmres) {
+    m.compute_diagonal();
+    m.ensure_gmres();
+  } else {
+    m.assemble_jacobian();
+    m.ensure_linear_solver(m.csr.nonZeros());
+  }
   check(CVodeReInit(m.cvode, 0.0, m.y), "CVodeReInit");
   check(CVodeSetStopTime(m.cvode, dt), "CVodeSetStopTime");
   realtype t = 0.0;
   const int flag = CVode(m.cvode, dt, m.y, &t, CV_NORMAL);
   check(flag, "CVode");
-  long steps = 0, rhs = 0, jacs = 0;
+  long steps = 0, rhs = 0, jacs = 0, setups = 0, products = 0;
   CVodeGetNumSteps(m.cvode, &steps);
   CVodeGetNumRhsEvals(m.cvode, &rhs);
   CVodeGetNumJacEvals(m.cvode, &jacs);
+  CVodeGetNumLinSolvSetups(m.cvode, &setups);
+  CVodeGetNumJtimesEvals(m.cvode, &products);
   ++stats_.calls;
   stats_.steps += steps;
   stats_.rhs_evaluations += rhs;
   stats_.jacobian_evaluations += jacs;
+  stats_.linear_setups += setups;
+  stats_.jacobian_products += products;
 }
 
 }  // namespace granheat

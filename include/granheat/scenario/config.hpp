@@ -74,6 +74,7 @@ struct ThermalConfig {
   double time_scale = 1.0;                     // factor on the heat capacity
   double relative_tolerance = 1e-6;            // cvode
   double absolute_tolerance = 1e-10;           // cvode
+  std::string linear_solver = "gmres";         // cvode: gmres (matrix-free SPGMR) | klu (sparse direct)
   std::int64_t substeps = 0;                   // explicit: thermal sub-steps per mechanics step (0: automatic)
   std::int64_t solve_every = 1;                // cvode / steady: mechanics steps per thermal solve
   double initial_temperature = 0.0;

@@ -31,9 +31,11 @@ struct ThermalStats {
   long steps = 0;  // explicit sub-steps, CVODE internal steps, or steady refinements
   long rhs_evaluations = 0;
   long jacobian_evaluations = 0;
-  long max_substeps = 0;     // explicit: largest sub-cycling factor used
-  Real min_stable_step = 0;  // explicit: smallest Gershgorin bound met
-  long fused_steps = 0;      // explicit: calls served by the contact pass's fused flows (no network pass)
+  long max_substeps = 0;       // explicit: largest sub-cycling factor used
+  Real min_stable_step = 0;    // explicit: smallest Gershgorin bound met
+  long fused_steps = 0;        // explicit: calls served by the contact pass's fused flows (no network pass)
+  long linear_setups = 0;      // cvode: linear-solver setups (klu: factorisations)
+  long jacobian_products = 0;  // cvode gmres: J v products
 };
 
 class ThermalIntegrator {
@@ -117,9 +119,13 @@ class SteadyThermalSolver final : public ThermalIntegrator {
   [[nodiscard]] std::string name() const override { return "steady"; }
 };
 
+// How CVODE solves its Newton systems (thermal.linear_solver).
+enum class CvodeLinearSolver { Gmres, Klu };
+
 class CvodeThermalIntegrator final : public ThermalIntegrator {
  public:
-  CvodeThermalIntegrator(Real relative_tolerance, Real absolute_tolerance);
+  CvodeThermalIntegrator(Real relative_tolerance, Real absolute_tolerance,
+                         CvodeLinearSolver linear_solver = CvodeLinearSolver::Gmres);
   ~CvodeThermalIntegrator() override;
   CvodeThermalIntegrator(const CvodeThermalIntegrator&) = delete;
   CvodeThermalIntegrator& operator=(const CvodeThermalIntegrator&) = delete;
