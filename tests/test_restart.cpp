@@ -16,7 +16,9 @@
 #include <fstream>
 #include <sstream>
 #include <streambuf>
+#include <string>
 #include <thread>
+#include <utility>
 
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/run.hpp"
@@ -155,6 +157,41 @@ std::vector<std::string> run_args(const fs::path& output) {
                                 "-o", output.string()};
   for (const auto& s : kSmallRun) a.insert(a.end(), {"--set", s});
   return a;
+}
+
+// A stop signal during the preparation (compression and relaxation, which
+// write no checkpoint) ends the run at once instead of at the first shear
+// step: the output says "interrupted", no checkpoint is left behind, and
+// the log says that a rerun starts again.
+class StopOnText : public std::stringbuf {
+ public:
+  explicit StopOnText(std::string text) : text_(std::move(text)) {}
+  int sync() override {
+    if (str().find(text_) != std::string::npos) request_stop(SIGINT);
+    return 0;
+  }
+
+ private:
+  std::string text_;
+};
+
+TEST(Restart, StopDuringThePreparationEndsTheRunThere) {
+  const fs::path out = scratch("stopped_in_preparation.h5");
+  clear_stop_request();
+  StopOnText buffer("compression: stress");  // the first progress line of the preparation
+  std::ostream log(&buffer);
+  const RunSummary s = run_simulation(small_config(out), log);
+  clear_stop_request();
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_EQ(s.stop_signal, SIGINT);
+  EXPECT_EQ(s.shear_steps, 0);
+  EXPECT_EQ(s.rows, 0);
+  EXPECT_TRUE(s.checkpoint.empty());
+  EXPECT_FALSE(fs::exists(checkpoint_path_for(out.string())));
+  EXPECT_EQ(buffer.str().find("prepared"), std::string::npos) << "the preparation ran to its end";
+  EXPECT_NE(buffer.str().find("during the preparation"), std::string::npos) << buffer.str();
+  const io::Hdf5File f = io::Hdf5File::open_read(out.string());
+  EXPECT_EQ(f.read_attribute_string("/", "status"), "interrupted");
 }
 
 TEST(Restart, KilledRunIsReadableAndResumesFromItsCheckpoint) {

@@ -224,9 +224,26 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
   out.flush();
   return guarded(out, [&] {
     Simulation sim(config);
-    sim.prepare([&](const char* phase, Real ratio) {
-      log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
-    });
+    const bool prepared = sim.prepare(
+        [&](const char* phase, Real ratio) {
+          log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
+        },
+        stop_requested);
+    if (!prepared) {
+      // No checkpoint before the shear starts: a rerun (or batch --resume)
+      // prepares the sample again.
+      RunSummary summary;
+      summary.interrupted = true;
+      summary.stop_signal = g_stop_signal;
+      summary.wall_seconds = wall();
+      out.set_attribute("status", std::string("interrupted"));
+      out.flush();
+      log << format(
+          "stopped by signal %d during the preparation (time %.6g), before any checkpoint: rerun to start "
+          "again\n",
+          summary.stop_signal, sim.time());
+      return summary;
+    }
     out.set_attribute("preparation_time", sim.time());
     if (derived.shear_rate > 0)
       sim.start_shear();

@@ -305,7 +305,7 @@ Dilation Simulation::move_cell(Real dt) {
   return {};
 }
 
-void Simulation::prepare(const std::function<void(const char*, Real)>& report) {
+bool Simulation::prepare(const std::function<void(const char*, Real)>& report, const std::function<bool()>& stop) {
   // The heating scenarios and the ambient exchange start with the run (time
   // 0 of start_shear / start_static): the sample is prepared at the uniform
   // initial temperature, only an imposed gradient relaxes meanwhile. So a
@@ -333,6 +333,7 @@ void Simulation::prepare(const std::function<void(const char*, Real)>& report) {
   const long max_compression = static_cast<long>(config_.preparation.compression_time * tc / dt_);
   const long report_every = std::max(1L, static_cast<long>(50 * tc / dt_));
   for (long s = 0; s < max_compression; ++s) {
+    if (stop && stop()) return false;
     step();
     if (report && s % report_every == 0) report("compression", last_pressure_ / control_.target);
     if (std::abs(last_pressure_ / control_.target - 1.0) < 0.02) break;
@@ -342,10 +343,12 @@ void Simulation::prepare(const std::function<void(const char*, Real)>& report) {
   phase_ = SimulationPhase::Relaxation;
   const long relax = static_cast<long>(config_.preparation.relax_time * tc / dt_);
   for (long s = 0; s < relax; ++s) {
+    if (stop && stop()) return false;
     step();
     if (report && s % report_every == 0) report("relaxation", last_sigma_yy_ / control_.target);
   }
   if (report) report("prepared", last_sigma_yy_ / control_.target);
+  return true;
 }
 
 void Simulation::start_shear() {

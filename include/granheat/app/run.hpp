@@ -18,7 +18,7 @@ struct RunSummary {
   long shear_steps = 0;          // steps done in this invocation
   long rows = 0, snapshots = 0;  // in the output, in all
   double microseconds_per_grain_step = 0.0;
-  bool interrupted = false;  // stopped by a signal; a checkpoint was written
+  bool interrupted = false;  // stopped by a signal; a checkpoint was written unless it came during the preparation
   int stop_signal = 0;
   std::string checkpoint;  // last checkpoint written ("" if none)
 };

@@ -48,7 +48,10 @@ class Simulation {
 
   // Compression of the loose sample to the target stress, then relaxation at
   // constant sigma_yy. `report` is called now and then with the phase state.
-  void prepare(const std::function<void(const char* phase, Real pressure_ratio)>& report = {});
+  // `stop`, when given, is asked every step; once it says true the
+  // preparation ends there and prepare returns false (true: prepared).
+  bool prepare(const std::function<void(const char* phase, Real pressure_ratio)>& report = {},
+               const std::function<bool()>& stop = {});
   // Superimposes the mean shear flow and switches the shear and the Ly
   // control on.
   void start_shear();
