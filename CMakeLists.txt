@@ -60,6 +60,18 @@ else()
   list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
     ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp)
 endif()
+# Every kernel, the generic one too, with -fno-trapping-math: under GCC's
+# default -ftrapping-math a floating-point operation may raise a flag, so it
+# is not executed on lanes whose branch is not taken, and the laws' loop
+# (clamps, Coulomb sliding) stays scalar with branches unless the target
+# has AVX-512 masking. Nothing in granheat reads the flags, and the results
+# are the same bits (SimdKernels tests). On an AVX2-only CPU (Zen 3) this
+# vectorizes the laws: they were half of the step there (docs/bench.md).
+foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp)
+    set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-trapping-math)
+  endif()
+endforeach()
 # clang reports an `omp simd` loop it did not vectorize as a warning (an
 # error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does
 # (the contact laws, the fused thermal step).
@@ -154,6 +166,14 @@ if(GRANHEAT_TESTS)
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
       COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_core>"
+      COMMAND_EXPAND_LISTS)
+  endif()
+  # Optimised GCC builds (the default one) vectorize every contact-law
+  # kernel; the sanitizer and fuzzer builds (-O1) do not try.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$"
+     AND NOT GRANHEAT_SANITIZE)
+    add_test(NAME SimdKernels.LawsAreVectorized
+      COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_vectorized.sh "$<TARGET_OBJECTS:granheat_core>"
       COMMAND_EXPAND_LISTS)
   endif()
 endif()

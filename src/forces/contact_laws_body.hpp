@@ -99,9 +99,14 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
     store(b.tix, b.tiy, b.tiz, k, torque_i);
     store(b.tjx, b.tjy, b.tjz, k, torque_j);
     b.dissipated[k] = dissipated;
-    if constexpr (Conductance)  // eq. 4
-      b.conductance[k] = uniform_ks >= 0.0 ? contact::conductance(a, uniform_ks, uniform_ks)
-                                           : contact::conductance(a, b.ks_i[k], b.ks_j[k]);
+    if constexpr (Conductance) {  // eq. 4
+      // Both cases on every lane, then a select (ks_i, ks_j are loaded
+      // unconditionally: a load on one branch only kept the loop scalar);
+      // with uniform ks they are stale, and conductance(a, ks, ks) = 2 a ks.
+      const Real ks_i = b.ks_i[k], ks_j = b.ks_j[k];
+      const Real uniform = 2.0 * a * uniform_ks, mixed = contact::conductance(a, ks_i, ks_j);
+      b.conductance[k] = uniform_ks >= 0.0 ? uniform : mixed;
+    }
     if constexpr (Energy) b.elastic[k] = elastic;
   }
 }
