@@ -67,7 +67,8 @@ endif()
 # has AVX-512 masking. Nothing in granheat reads the flags, and the results
 # are the same bits (SimdKernels tests). On an AVX2-only CPU (Zen 3) this
 # vectorizes the laws: they were half of the step there (docs/bench.md).
-foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512)
+# The fused thermal step's update loop likewise (thermal/explicit_integrator).
+foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512 thermal/explicit_integrator)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp)
     set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-trapping-math)
   endif()
