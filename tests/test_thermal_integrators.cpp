@@ -173,6 +173,19 @@ struct RandomNetwork {
     }
     for (Real& t : state.theta) t = 2.0 * u(rng) - 1.0;
   }
+  // The network's conductance Laplacian L (d theta/dt = -C^-1 L theta), dense.
+  [[nodiscard]] Eigen::MatrixXd laplacian() const {
+    Eigen::MatrixXd l = Eigen::MatrixXd::Zero(n, n);
+    for (std::size_t c = 0; c < net.size(); ++c) {
+      const Index i = net.first[c], j = net.second[c];
+      const Real h = net.conductance[c];
+      l(i, i) += h;
+      l(j, j) += h;
+      l(i, j) -= h;
+      l(j, i) -= h;
+    }
+    return l;
+  }
   [[nodiscard]] Real capacity() const {
     Real c = 0;
     for (Real ci : state.capacity) c += ci;
@@ -184,15 +197,7 @@ struct RandomNetwork {
 // the Rayleigh quotient): the bound is safe and not needlessly small.
 TEST(ThermalConservation, GershgorinBoundBracketsTheTrueStabilityLimit) {
   RandomNetwork r;
-  Eigen::MatrixXd l = Eigen::MatrixXd::Zero(r.n, r.n);
-  for (std::size_t c = 0; c < r.net.size(); ++c) {
-    const Index i = r.net.first[c], j = r.net.second[c];
-    const Real h = r.net.conductance[c];
-    l(i, i) += h;
-    l(j, j) += h;
-    l(i, j) -= h;
-    l(j, i) -= h;
-  }
+  const Eigen::MatrixXd l = r.laplacian();
   Eigen::VectorXd inv_sqrt_c(r.n);
   for (std::size_t i = 0; i < r.n; ++i) inv_sqrt_c[i] = 1.0 / std::sqrt(r.state.capacity[i]);
   const Eigen::MatrixXd sym = inv_sqrt_c.asDiagonal() * l * inv_sqrt_c.asDiagonal();
@@ -242,15 +247,7 @@ TEST_P(CvodeSolver, MatchesTheExactSolutionOfAStiffNetwork) {
   for (Real& c : r.state.capacity) c *= 1e-3;
   constexpr Real kStiffness = 3000.0;
   const Real dt = kStiffness * explicit_stable_step(r.state, r.net);
-  Eigen::MatrixXd l = Eigen::MatrixXd::Zero(r.n, r.n);
-  for (std::size_t c = 0; c < r.net.size(); ++c) {
-    const Index i = r.net.first[c], j = r.net.second[c];
-    const Real h = r.net.conductance[c];
-    l(i, i) += h;
-    l(j, j) += h;
-    l(i, j) -= h;
-    l(j, i) -= h;
-  }
+  const Eigen::MatrixXd l = r.laplacian();
   Eigen::VectorXd sqrt_c(r.n);
   for (std::size_t i = 0; i < r.n; ++i) sqrt_c[i] = std::sqrt(r.state.capacity[i]);
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(sqrt_c.cwiseInverse().asDiagonal() * l *
