@@ -48,7 +48,8 @@ struct CvodeThermalIntegrator::Impl {
   const std::vector<Vec3>* advection = nullptr;
   std::vector<Real> rate;
   // gmres: (sum_c H_c + h_i) / C_i per grain (0 for a fixed grain), so that
-  // J v = -C^-1 (L + h) v and the preconditioner 1 + gamma diag need no matrix.
+  // J v = -C^-1 (L + h) v and the preconditioner 1 + gamma diag need no
+  // matrix; klu: the sums sum_c H_c + h_i of the assembly.
   std::vector<Real> diagonal;
   Eigen::SparseMatrix<Real, Eigen::RowMajor, sunindextype> csr;
 
@@ -120,11 +121,7 @@ struct CvodeThermalIntegrator::Impl {
   // The diagonal of -J per grain: (sum_c H_c + h_i) / C_i; 0 for fixed grains.
   void compute_diagonal() {
     const ThermalState& s = *state;
-    diagonal.assign(s.ambient_conductance.begin(), s.ambient_conductance.end());
-    for (std::size_t c = 0; c < network->size(); ++c) {
-      diagonal[network->first[c]] += network->conductance[c];
-      diagonal[network->second[c]] += network->conductance[c];
-    }
+    static_cast<void>(explicit_stable_step(s, *network, diagonal));  // the sums sum_c H_c + h_i
     for (std::size_t i = 0; i < s.grains; ++i) diagonal[i] = s.fixed[i] ? 0.0 : diagonal[i] / s.capacity[i];
   }
 
@@ -134,11 +131,7 @@ struct CvodeThermalIntegrator::Impl {
     const std::size_t n = s.grains;
     std::vector<Eigen::Triplet<Real, sunindextype>> t;
     t.reserve(s.fields() * (4 * network->size() + n));
-    std::vector<Real> diag(s.ambient_conductance);
-    for (std::size_t c = 0; c < network->size(); ++c) {
-      diag[network->first[c]] += network->conductance[c];
-      diag[network->second[c]] += network->conductance[c];
-    }
+    static_cast<void>(explicit_stable_step(s, *network, diagonal));  // the sums sum_c H_c + h_i
     for (std::size_t f = 0; f < s.fields(); ++f) {
       const auto off = static_cast<sunindextype>(f * n);
       for (std::size_t c = 0; c < network->size(); ++c) {
@@ -149,7 +142,7 @@ struct CvodeThermalIntegrator::Impl {
       }
       for (std::size_t i = 0; i < n; ++i)
         t.emplace_back(off + static_cast<sunindextype>(i), off + static_cast<sunindextype>(i),
-                       s.fixed[i] ? 0.0 : -diag[i] / s.capacity[i]);
+                       s.fixed[i] ? 0.0 : -diagonal[i] / s.capacity[i]);
     }
     csr.resize(size, size);
     csr.setFromTriplets(t.begin(), t.end());
