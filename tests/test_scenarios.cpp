@@ -202,15 +202,24 @@ TEST(ScenarioConfigs, HeatingCrossChecksNameTheKey) {
 
 // SI fault gouge (sigma_yy 10 MPa, E 10 GPa, d 1 mm): between the first and
 // the last row, external_work - heat_generated - change of (kinetic +
-// elastic energy) is under 1 % of the external work; the grains' heat content
-// sum m_i c_p (T_i - T_0) equals heat_generated (time_scale 1; the
-// preparation adds no heat) to rounding.
-TEST(Scenarios, ShearHeatingClosesTheEnergyBudgetAndHeatsTheGrains) {
+// elastic energy) is under 0.2 % of the external work (0.04 % measured;
+// without the viscous tangential dissipation, damping 0.3 gives 0.7 %); the
+// grains' heat content sum m_i c_p (T_i - T_0) equals heat_generated
+// (time_scale 1; the preparation adds no heat) to rounding. With and without
+// the tangential damping: the contact laws run a different loop for each
+// (src/forces/contact_laws_body.hpp), whose dissipation must close the
+// budget alike.
+class ShearHeatingBudget : public ::testing::TestWithParam<double> {};
+
+TEST_P(ShearHeatingBudget, ClosesTheEnergyBudgetAndHeatsTheGrains) {
+  const double damping = GetParam();
   const Output out =
       run_scenario("shear_heating",
                    kQuick + std::vector<std::string>{"grains.count=300", "loading.strain=0.2",
-                                                     "output.every_strain=0.02", "output.snapshot_every_strain=0.2"},
-                   "shear_heating");
+                                                     "output.every_strain=0.02", "output.snapshot_every_strain=0.2",
+                                                     "material.tangential_damping=" + std::to_string(damping)},
+                   damping > 0 ? "shear_heating_damped" : "shear_heating");
+  ASSERT_EQ(out.config.material.tangential_damping, damping);
   ASSERT_EQ(out.config.thermal.time_scale, 1.0);
   const auto W = out.series("external_work"), Q = out.series("heat_generated");
   const auto K = out.series("kinetic_energy"), U = out.series("elastic_energy");
@@ -220,7 +229,7 @@ TEST(Scenarios, ShearHeatingClosesTheEnergyBudgetAndHeatsTheGrains) {
   EXPECT_GT(dW, 0.0);
   EXPECT_GT(dQ, 0.5 * dW);  // steady shear: most of the work is dissipated
   const double closure = (dW - dQ - dE) / dW;
-  EXPECT_LT(std::abs(closure), 0.01) << "dW " << dW << " dQ " << dQ << " dE " << dE;
+  EXPECT_LT(std::abs(closure), 0.002) << "dW " << dW << " dQ " << dQ << " dE " << dE;
   RecordProperty("energy_budget_closure", std::to_string(closure));
   std::cout << "[ shear heating ] dW " << dW << " J, dQ " << dQ << " J, d(K+U) " << dE << " J, closure " << closure
             << "\n";
@@ -239,6 +248,7 @@ TEST(Scenarios, ShearHeatingClosesTheEnergyBudgetAndHeatsTheGrains) {
   std::cout << "[ shear heating ] heat content " << heat << " J vs heat_generated " << Q[last] << " J (rel "
             << (heat - Q[last]) / Q[last] << "), mean T " << T[0] << " -> " << T[last] << " K\n";
 }
+INSTANTIATE_TEST_SUITE_P(TangentialDamping, ShearHeatingBudget, ::testing::Values(0.0, 0.3));
 
 // thermal.time_scale multiplies every heat capacity: with time_scale = 4 the
 // grains' physical heat content sum m_i c_p (T_i - T_0) is heat_generated / 4

@@ -22,10 +22,9 @@ namespace {
   z[k] = v.z;
 }
 
-template <bool Rolling, bool Twisting, bool Conductance, bool Energy>
-void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBlock& b) {
-  const ContactModel model = model_in;  // a local copy: the stores into b cannot alias it
-  const std::size_t count = b.lanes;    // a multiple of the vector width
+template <bool Rolling, bool Twisting, bool Conductance, bool Energy, bool TangentialDamping>
+[[gnu::always_inline]] inline void contact_laws_loop(const ContactModel& model, const LawInputs& in, ContactBlock& b) {
+  const std::size_t count = b.lanes;  // a multiple of the vector width
   const Real dt = in.dt, image_velocity = in.image_velocity, uniform_ks = in.uniform_conductivity;
   const Real ex = in.strain_rate[0], ey = in.strain_rate[1], ez = in.strain_rate[2];
 #pragma omp simd
@@ -53,9 +52,9 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
     Real dissipated = (fel - fn) * vn * dt;  // damping power (fn - fel = -eta vn unless clamped)
     const Real a_prev = b.a_prev[k];
     LaneVec3 disp{b.tx[k], b.ty[k], b.tz[k]};
-    const auto tang = model.tangential.update(disp, n, vt, a, fn, mij, dt, a_prev);
+    const auto tang = model.tangential.update_damped<TangentialDamping>(disp, n, vt, a, fn, mij, dt, a_prev);
     dissipated += tang.dissipated;
-    if (model.tangential.damping_ratio > 0.0)  // viscous part -eta_t vt of Ft, while sticking
+    if constexpr (TangentialDamping)  // viscous part -eta_t vt of Ft, while sticking
       dissipated -= tang.sliding ? 0.0 : dot(tang.force + model.tangential.youngs_modulus * a * disp, vt) * dt;
     // Torques of the tangential force about each centre: -l n x Ft.
     const LaneVec3 nxf = cross(n, tang.force);
@@ -109,6 +108,17 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
     }
     if constexpr (Energy) b.elastic[k] = elastic;
   }
+}
+
+// One loop or the other: with the tangential damping off (the default), the
+// loop computes neither its square root nor its dissipation.
+template <bool Rolling, bool Twisting, bool Conductance, bool Energy>
+void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBlock& b) {
+  const ContactModel model = model_in;  // a local copy: the stores into b cannot alias it
+  if (model.tangential.damping_ratio > 0.0)
+    contact_laws_loop<Rolling, Twisting, Conductance, Energy, true>(model, in, b);
+  else
+    contact_laws_loop<Rolling, Twisting, Conductance, Energy, false>(model, in, b);
 }
 
 // LeesEdwardsCell::nearest_integer (a copy: nothing out of line is shared

@@ -42,8 +42,8 @@ struct RollingResistance {
     psi += w_roll * step;
     V moment = -k * psi;
     bool capped = false;
-    const Real dissipated =
-        stiffness_loss + cap_at_limit(moment, psi, k, limit_coefficient * a * fn, stored_before, w_roll, step, capped);
+    const Real dissipated = stiffness_loss + cap_at_limit<true>(moment, psi, k, limit_coefficient * a * fn,
+                                                                stored_before, w_roll, step, capped);
     return {moment, dissipated};
   }
   template <class V>

@@ -40,16 +40,24 @@ template <class V>
 // with it (s = -F / k, no energy created) and the spring's energy balance
 // over the step, stored before - F . rate step - stored after, is
 // dissipated. Returns that dissipation (0 below the limit); branch-free.
-template <class V>
+// SpringOnly: F = -k s on entry, so that s = -F / k is s scaled like F (no
+// division: three fewer per contact in the SIMD laws, whose divider is their
+// busiest unit); otherwise F has a damping part too.
+template <bool SpringOnly, class V>
 [[gnu::always_inline]] inline Real cap_at_limit(V& force, V& s, Real k, Real limit, Real stored_before, const V& rate,
                                                 Real step, bool& capped) {
   const Real f2 = dot(force, force);
   capped = f2 > limit * limit;
   const Real f2_or_1 = capped ? f2 : 1.0;  // every SIMD lane divides by a non-zero
-  force *= capped ? limit / std::sqrt(f2_or_1) : 1.0;
-  const bool stiff = k > 0.0;
-  const Real k_or_1 = stiff ? k : 1.0;
-  s = select(capped, select(stiff, V(-force / k_or_1), V(0.0 * force)), s);
+  const Real scale = capped ? limit / std::sqrt(f2_or_1) : 1.0;
+  force *= scale;
+  if constexpr (SpringOnly) {
+    s *= scale;
+  } else {
+    const bool stiff = k > 0.0;
+    const Real k_or_1 = stiff ? k : 1.0;
+    s = select(capped, select(stiff, V(-force / k_or_1), V(0.0 * force)), s);
+  }
   return capped ? stored_before - dot(force, rate) * step - 0.5 * k * dot(s, s) : 0.0;
 }
 
@@ -71,6 +79,14 @@ struct TangentialSpring {
   template <class V>
   [[nodiscard]] [[gnu::always_inline]] Result<V> update(V& disp, const V& n, const V& vt, Real a, Real fn, Real m_ij,
                                                         Real step, Real a_prev) const {
+    return damping_ratio > 0.0 ? update_damped<true>(disp, n, vt, a, fn, m_ij, step, a_prev)
+                               : update_damped<false>(disp, n, vt, a, fn, m_ij, step, a_prev);
+  }
+  // The same with the damping known at compile time (Damped: damping_ratio
+  // > 0), for the SIMD laws, which run one loop or the other per block.
+  template <bool Damped, class V>
+  [[nodiscard]] [[gnu::always_inline]] Result<V> update_damped(V& disp, const V& n, const V& vt, Real a, Real fn,
+                                                               Real m_ij, Real step, Real a_prev) const {
     rotate_into_plane(disp, n);
     const Real kt = youngs_modulus * a;
     const Real stored2 = dot(disp, disp);
@@ -79,10 +95,10 @@ struct TangentialSpring {
     const Real stored_before = 0.5 * kt * stored2;
     disp += vt * step;
     V force = -kt * disp;
-    if (damping_ratio > 0.0) force -= 2.0 * damping_ratio * std::sqrt(m_ij * kt) * vt;
+    if constexpr (Damped) force -= 2.0 * damping_ratio * std::sqrt(m_ij * kt) * vt;
     bool sliding = false;
     const Real dissipated =
-        stiffness_loss + cap_at_limit(force, disp, kt, friction * fn, stored_before, vt, step, sliding);
+        stiffness_loss + cap_at_limit<!Damped>(force, disp, kt, friction * fn, stored_before, vt, step, sliding);
     return {force, dissipated, sliding};
   }
   // Same stiffness before and after (a contact of constant size).
