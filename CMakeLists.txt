@@ -68,11 +68,12 @@ endif()
 # are the same bits (SimdKernels tests). On an AVX2-only CPU (Zen 3) this
 # vectorizes the laws: they were half of the step there (docs/bench.md).
 # The fused thermal step's update loop likewise (thermal/explicit_integrator).
-foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512 thermal/explicit_integrator)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp)
-    set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-trapping-math)
-  endif()
-endforeach()
+set_property(SOURCE
+  ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_generic.cpp
+  ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
+  ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp
+  ${PROJECT_SOURCE_DIR}/src/thermal/explicit_integrator.cpp
+  APPEND PROPERTY COMPILE_OPTIONS -fno-trapping-math)
 # clang reports an `omp simd` loop it did not vectorize as a warning (an
 # error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does
 # (the contact laws, the fused thermal step).
