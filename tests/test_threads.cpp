@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -91,16 +92,22 @@ TEST(ThreadedContactPass, EqualsTheSerialPassOnEveryThreadCount) {
   }
   const Real f_scale = max_abs(ref.force), t_scale = max_abs(ref.torque);
 
-  // The uniform conductivity found by the pass, or given by the caller (as Simulation does).
-  for (const auto& [threads, given] : {std::pair(1, false), std::pair(2, false), std::pair(3, false),
-                                       std::pair(7, false), std::pair(1, true), std::pair(2, true)}) {
-    SCOPED_TRACE("threads " + std::to_string(threads) + (given ? ", conductivity given" : ""));
+  // The uniform conductivity found by the pass, or given by the caller (as
+  // Simulation does); the first 1, 2 or 3 fields (each count its own
+  // compiled pass).
+  ASSERT_EQ(th.fields(), 3U);
+  for (const auto& [threads, given, fields] :
+       {std::tuple(1, false, 3), std::tuple(2, false, 3), std::tuple(3, false, 3), std::tuple(7, false, 3),
+        std::tuple(1, true, 3), std::tuple(2, true, 3), std::tuple(1, false, 1), std::tuple(2, true, 1),
+        std::tuple(1, false, 2), std::tuple(3, true, 2)}) {
+    SCOPED_TRACE("threads " + std::to_string(threads) + (given ? ", conductivity given" : "") + ", " +
+                 std::to_string(fields) + " fields");
     Particles p = sim.particles();
     ContactTable table = sim.contacts();
     ThreadedContactPass pass;
     ThreadedPassRequest request;
     request.threads = threads;
-    request.conduction = {th.theta.data(), th.gradient.data(), th.fields(), th.grains};
+    request.conduction = {th.theta.data(), th.gradient.data(), static_cast<std::size_t>(fields), th.grains};
     if (given) request.conduction.uniform_conductivity = uniform_conductivity(p.conductivity);
     std::vector<Real> heat_sums, deposit(n, 0.0);
     ThermalNetwork net;
@@ -128,9 +135,9 @@ TEST(ThreadedContactPass, EqualsTheSerialPassOnEveryThreadCount) {
     for (std::size_t i = 0; i < n; ++i) h_scale = std::max(h_scale, ref_sum_h[i]);
     for (std::size_t k = 0; k < rates.size(); ++k) q_scale = std::max(q_scale, std::abs(rates[k] * th.capacity[k % n]));
     ASSERT_GT(q_scale, 0.0);
-    const std::size_t fields = th.fields(), stride = heat_sums_stride(fields);
+    const std::size_t stride = heat_sums_stride(fields);
     ASSERT_EQ(heat_sums.size(), stride * n);
-    for (std::size_t k = 0; k < rates.size(); ++k) {
+    for (std::size_t k = 0; k < static_cast<std::size_t>(fields) * n; ++k) {
       const std::size_t f = k / n, i = k % n;  // rates are field-major
       ASSERT_NEAR(heat_sums[i * stride + f], rates[k] * th.capacity[i], 1e-12 * q_scale) << "entry " << k;
     }

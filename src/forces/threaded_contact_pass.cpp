@@ -26,25 +26,41 @@ struct SinkObserver {
   }
 };
 
+template <bool Rolling, bool Twisting, std::size_t Fields>
+ContactPassTotals observer_dispatch(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
+                                    SinkObserver& observe) {
+  if (observe.network != nullptr || observe.deposit != nullptr)
+    return detail::contact_range<Rolling, Twisting, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                            observe);
+  NoObserver none;
+  return detail::contact_range<Rolling, Twisting, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                          none);
+}
+
+// The number of fused temperature fields is a compile-time constant of the
+// pass (its heat rows have a fixed length).
 template <bool Rolling, bool Twisting>
 ContactPassTotals range_dispatch(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                  const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
                                  const PassSinks& out, const ConductionInPass& heat, bool prefetch,
                                  SinkObserver& observe) {
-  const bool conduct = heat.fields > 0;
-  const bool observed = observe.network != nullptr || observe.deposit != nullptr;
-  NoObserver none;
-  if (conduct && observed)
-    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
-                                                          observe);
-  if (conduct)
-    return detail::contact_range<Rolling, Twisting, true>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
-                                                          none);
-  if (observed)
-    return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
-                                                           observe);
-  return detail::contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
-                                                         none);
+  static_assert(detail::kMaxFusedFields == 3);
+  switch (heat.fields) {
+    case 0:
+      return observer_dispatch<Rolling, Twisting, 0>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                     observe);
+    case 1:
+      return observer_dispatch<Rolling, Twisting, 1>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                     observe);
+    case 2:
+      return observer_dispatch<Rolling, Twisting, 2>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                     observe);
+    default:
+      return observer_dispatch<Rolling, Twisting, 3>(p, cell, table, model, dt, begin, end, out, heat, prefetch,
+                                                     observe);
+  }
 }
 
 ContactPassTotals run_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,

@@ -73,8 +73,6 @@ struct alignas(64) ContactBlock {
   Real tix[kBlockArray]{}, tiy[kBlockArray]{}, tiz[kBlockArray]{};  // torque on i
   Real tjx[kBlockArray]{}, tjy[kBlockArray]{}, tjz[kBlockArray]{};  // torque on j
   Real dissipated[kBlockArray]{}, conductance[kBlockArray]{}, elastic[kBlockArray]{};
-  // 4. fused conduction: each contact's heat into i, per field (contact_pass.hpp)
-  Real inflow[kMaxFusedFields][kBlockArray]{};
 
   // Every lane a harmless contact (grains of diameter 3 at distance 1, at
   // rest), so that the extra lanes of the first block compute finite numbers.

@@ -11,6 +11,7 @@
 // The Observer is called once per contact with a ContactRecord; use
 // NoObserver when nothing is measured (it compiles away).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -225,66 +226,85 @@ inline constexpr Index kNoGrain = -1;
 // additions in the same order as `out.force[i] -= f` pair by pair (a pair's
 // j is never its i, so nothing else adds to i during the run), without a
 // store and a reload per pair, each of which waited on the one before.
-template <bool Conduct>
+// Fields: the fused conduction's temperature fields (0: none); the grain's
+// HeatSums row (inflow per field, then sum_c H_c) is kept with the force.
+template <std::size_t Fields>
 struct FirstGrainSums {
-  static_assert(kMaxFusedFields == 3);
+  static constexpr std::size_t kStride = Fields + 1;  // heat_sums_stride(Fields)
   Index grain = kNoGrain;
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
-  // The grain's HeatSums row (Conduct): inflow per field, then sum_c H_c,
-  // as named scalars, so that they stay in registers.
-  Real inflow0 = 0.0, inflow1 = 0.0, inflow2 = 0.0, conductance = 0.0;
-
-  void add_heat(const ContactBlock& b, std::size_t k, std::size_t fields) {
-    inflow0 += b.inflow[0][k];
-    if (fields > 1) inflow1 += b.inflow[1][k];
-    if (fields > 2) inflow2 += b.inflow[2][k];
-    conductance += b.conductance[k];
-  }
+  std::array<Real, kStride> heat{};
 
   // Stores the current grain's sums (if there is one) and starts on grain i.
-  void move_to(Index i, const PassSinks& out, std::size_t fields) {
-    store(out, fields);
+  void move_to(Index i, const PassSinks& out) {
+    store(out);
     grain = i;
     const auto g = static_cast<std::size_t>(i);
     force = out.force[g];
     torque = out.torque[g];
-    if constexpr (Conduct) {
-      const Real* row = out.heat + g * heat_sums_stride(fields);
-      inflow0 = row[0];
-      if (fields > 1) inflow1 = row[1];
-      if (fields > 2) inflow2 = row[2];
-      conductance = row[fields];
-    }
+    if constexpr (Fields > 0)
+      for (std::size_t f = 0; f < kStride; ++f) heat[f] = out.heat[g * kStride + f];
   }
   // Stores the current grain's sums, if there is one (the end of a block).
-  void store(const PassSinks& out, std::size_t fields) const {
+  void store(const PassSinks& out) const {
     if (grain == kNoGrain) return;
     const auto g = static_cast<std::size_t>(grain);
     out.force[g] = force;
     out.torque[g] = torque;
-    if constexpr (Conduct) {
-      Real* row = out.heat + g * heat_sums_stride(fields);
-      row[0] = inflow0;
-      if (fields > 1) row[1] = inflow1;
-      if (fields > 2) row[2] = inflow2;
-      row[fields] = conductance;
+    if constexpr (Fields > 0)
+      for (std::size_t f = 0; f < kStride; ++f) out.heat[g * kStride + f] = heat[f];
+  }
+};
+
+// Stage 4's heat flows (eq. 5) for Fields fields: each contact's heat into
+// i, H_c (G_f . r_c + theta_j - theta_i), added to i's row (FirstGrainSums)
+// and taken from j's, with the conductance sum. The pass's numbers are
+// copied here, so that the stores into the rows do not make the loop
+// reload them.
+template <std::size_t Fields>
+struct StageFourHeat {
+  static constexpr std::size_t kStride = Fields + 1;
+  std::array<const Real*, Fields> theta{};
+  std::array<Real, Fields> gx{}, gy{}, gz{};
+  Real* rows = nullptr;
+
+  StageFourHeat(const ConductionInPass& in, const PassSinks& out) : rows(out.heat) {
+    for (std::size_t f = 0; f < Fields; ++f) {
+      theta[f] = in.theta + f * in.grains;
+      gx[f] = in.gradient[f].x();
+      gy[f] = in.gradient[f].y();
+      gz[f] = in.gradient[f].z();
     }
+  }
+
+  void add(FirstGrainSums<Fields>& first, const ContactBlock& b, std::size_t k, Index i, Index j) const {
+    Real* row_j = rows + static_cast<std::size_t>(j) * kStride;
+    const Real h = b.conductance[k];
+    for (std::size_t f = 0; f < Fields; ++f) {
+      const Real q = h * ((gx[f] * b.rx[k] + gy[f] * b.ry[k] + gz[f] * b.rz[k]) + theta[f][j] - theta[f][i]);
+      first.heat[f] += q;
+      row_j[f] -= q;
+    }
+    first.heat[Fields] += h;
+    row_j[Fields] += h;
   }
 };
 
 // Pairs [begin, end) of the table; per-grain sums go to `out` (zeroed by the
-// caller). Conduct: accumulate the fused heat flows of `heat`.
+// caller). Fields > 0: accumulate the fused heat flows of `heat` (which has
+// that many fields).
 // prefetch_rows: request the next block's j rows while a block runs
 // (prefetch_rows above; the same results, for large grain counts).
-template <bool Rolling, bool Twisting, bool Conduct, class Observer>
+template <bool Rolling, bool Twisting, std::size_t Fields, class Observer>
 ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                 const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
                                 const PassSinks& out, const ConductionInPass& heat, bool prefetch_rows,
                                 Observer& observe) {
+  constexpr bool kConduct = Fields > 0;
   constexpr bool kRecord = !std::is_same_v<Observer, NoObserver>;
   // The stored elastic energy, unless the observer says it never reads it.
   constexpr bool kEnergy = kRecord && !requires { Observer::skips_elastic_energy; };
-  constexpr bool kConductance = kRecord || Conduct;
+  constexpr bool kConductance = kRecord || kConduct;
   ContactPassTotals totals;
   LawInputs in;
   const Vec3 strain_rate = cell.strain_rate();
@@ -307,51 +327,43 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
     geometry_in.inverse_length[axis] = cell.inverse_lengths()[axis];
   }
   geometry_in.shear_offset = cell.shear_offset();
+  // Stage 4's destinations in locals, so that its stores (through Real and
+  // Vec3 pointers) cannot make it reload them from the containers.
+  const PassSinks sinks = out;
+  Real* const radius = table.contact_radius.data();
+  Vec3* const spring = table.tangential_displacement.data();
+  Vec3* const rolling = table.rolling_angle.data();
+  Real* const twist = table.twist_angle.data();
+  const StageFourHeat<Fields> stage_four_heat(heat, sinks);
   ContactBlock b;
   for (std::size_t block = begin; block < end; block += kContactBlock) {
     if (prefetch_rows)
-      detail::prefetch_rows<Conduct>(p, table, out, heat.fields, std::min(end, block + kContactBlock),
-                                     std::min(end, block + 2 * kContactBlock));
+      detail::prefetch_rows<kConduct>(p, table, out, Fields, std::min(end, block + kContactBlock),
+                                      std::min(end, block + 2 * kContactBlock));
     gather_touching(geometry_in, table, block, std::min(end, block + kContactBlock), geometry, b);
     gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
-    if constexpr (Conduct) {
-      // Each contact's heat into i for every field (eq. 5).
-      for (std::size_t field = 0; field < heat.fields; ++field) {
-        const Real* th = heat.theta + field * heat.grains;
-        const Real gx = heat.gradient[field].x(), gy = heat.gradient[field].y(), gz = heat.gradient[field].z();
-        Real* q = b.inflow[field];
-        for (std::size_t k = 0; k < b.count; ++k)
-          q[k] = b.conductance[k] * ((gx * b.rx[k] + gy * b.ry[k] + gz * b.rz[k]) + th[b.j[k]] - th[b.i[k]]);
-      }
-    }
     // Stage 4, in pair order.
-    FirstGrainSums<Conduct> first;
+    FirstGrainSums<Fields> first;
     for (std::size_t k = 0; k < b.count; ++k) {
       const std::size_t c = b.slot[k];
       const Index i = b.i[k], j = b.j[k];
-      if (i != first.grain) first.move_to(i, out, heat.fields);
-      table.contact_radius[c] = b.a[k];
-      table.tangential_displacement[c] = Vec3(b.tx[k], b.ty[k], b.tz[k]);
-      if constexpr (Rolling) table.rolling_angle[c] = Vec3(b.rox[k], b.roy[k], b.roz[k]);
-      if constexpr (Twisting) table.twist_angle[c] = b.twist[k];
+      if (i != first.grain) first.move_to(i, sinks);
+      radius[c] = b.a[k];
+      spring[c] = Vec3(b.tx[k], b.ty[k], b.tz[k]);
+      if constexpr (Rolling) rolling[c] = Vec3(b.rox[k], b.roy[k], b.roz[k]);
+      if constexpr (Twisting) twist[c] = b.twist[k];
       const Vec3 f(b.fx[k], b.fy[k], b.fz[k]);
       totals.virial_yy += f.y() * b.ry[k];
       totals.virial_xy += f.x() * b.ry[k];
       totals.dissipated += b.dissipated[k];
       totals.virial_trace += b.fn[k] * b.dist[k];  // Ft is normal to r_c
-      out.force[j] += f;
+      sinks.force[j] += f;
       first.force -= f;
       first.torque += Vec3(b.tix[k], b.tiy[k], b.tiz[k]);
-      out.torque[j] += Vec3(b.tjx[k], b.tjy[k], b.tjz[k]);
-      if constexpr (Conduct) {
-        const std::size_t fields = heat.fields;
-        Real* heat_j = out.heat + static_cast<std::size_t>(j) * heat_sums_stride(fields);
-        first.add_heat(b, k, fields);  // heat into i
-        for (std::size_t field = 0; field < fields; ++field) heat_j[field] -= b.inflow[field][k];
-        heat_j[fields] += b.conductance[k];
-      }
+      sinks.torque[j] += Vec3(b.tjx[k], b.tjy[k], b.tjz[k]);
+      if constexpr (kConduct) stage_four_heat.add(first, b, k, i, j);
       if constexpr (kRecord) {
         const Vec3 n(b.nx[k], b.ny[k], b.nz[k]);
         const Vec3 ft(b.ftx[k], b.fty[k], b.ftz[k]);
@@ -359,7 +371,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
                               b.conductance[k], b.dissipated[k], kEnergy ? b.elastic[k] : 0.0});
       }
     }
-    first.store(out, heat.fields);
+    first.store(sinks);
   }
   return totals;
 }
@@ -372,8 +384,8 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
     p.torque[i].setZero();
   }
   const PassSinks out{p.force.data(), p.torque.data(), nullptr};
-  return contact_range<Rolling, Twisting, false>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{},
-                                                 false, observe);
+  return contact_range<Rolling, Twisting, 0>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{}, false,
+                                             observe);
 }
 
 }  // namespace detail
