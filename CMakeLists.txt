@@ -74,6 +74,10 @@ set_property(SOURCE
   ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp
   ${PROJECT_SOURCE_DIR}/src/thermal/explicit_integrator.cpp
   APPEND PROPERTY COMPILE_OPTIONS -fno-trapping-math)
+# The fused thermal step has an AVX2 clone (target_clones): no contraction
+# into FMA there either, so that it gives the default clone's bits.
+set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/thermal/explicit_integrator.cpp
+  APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
 # clang reports an `omp simd` loop it did not vectorize as a warning (an
 # error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does
 # (the contact laws, the fused thermal step).

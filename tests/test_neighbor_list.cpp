@@ -390,7 +390,9 @@ TEST(ContactTable, AssignPairsKeepsTheHistoryOfSurvivingPairs) {
     }
     for (std::size_t c = 0; c < table.size(); ++c) {
       const Pair key{table.first[c], table.second[c]};
-      if (trial % 11 != 0) ASSERT_EQ(key, next[c]);
+      if (trial % 11 != 0) {
+        ASSERT_EQ(key, next[c]);
+      }
       const auto it = history.find(key);
       if (it == history.end()) {
         EXPECT_EQ(table.tangential_displacement[c], Vec3::Zero());

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -54,36 +55,80 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
   record(n, stable);
 }
 
-// Grains [lo, hi): the new theta into s.next, and the smallest Gershgorin
-// bound. (Limited by memory traffic, not arithmetic: AVX-512 clones of it
-// measured no faster.)
-Real FusedThermalStep::range(std::size_t lo, std::size_t hi) const {
-  constexpr Real kNone = std::numeric_limits<Real>::infinity();
-  const std::size_t row = stride;  // a local copy, kept in a register
-  Real stable = kNone;
-#pragma omp simd reduction(min : stable)
-  for (std::size_t i = lo; i < hi; ++i) {
-    const Real sum_h = ambient[i] + sums[i * row + fields];
-    const Real bound = fixed[i] == 0 && sum_h > 0.0 ? capacity[i] / sum_h : kNone;
-    stable = stable < bound ? stable : bound;
+namespace {
+
+// FusedThermalStep::range for Fields fields, chunk by chunk: one loop over
+// the grains reads each grain's row of sums, capacity and velocity once for
+// every field and its bound, with one division (1 / C); the bound's
+// reduction is a loop of its own over the chunk (in the same loop it keeps
+// GCC from vectorizing the update).
+template <std::size_t Fields>
+Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
+  constexpr std::size_t kStride = Fields + 1;  // heat_sums_stride(Fields)
+  constexpr std::size_t kChunk = 256;
+  std::array<const Real*, Fields> theta{};
+  std::array<Real*, Fields> next{};
+  std::array<Real, Fields> gx{}, gy{}, gz{};
+  for (std::size_t f = 0; f < Fields; ++f) {
+    theta[f] = s.theta + f * s.grains;
+    next[f] = s.next + f * s.grains;
+    gx[f] = s.gradient[3 * f];
+    gy[f] = s.gradient[3 * f + 1];
+    gz[f] = s.gradient[3 * f + 2];
   }
-  for (std::size_t f = 0; f < fields; ++f) {
-    const Real gx = gradient[3 * f], gy = gradient[3 * f + 1], gz = gradient[3 * f + 2];
-    const Real* th = theta + f * grains;
-    Real* out = next + f * grains;
+  const Real *sums = s.sums, *capacity = s.capacity, *source = s.source, *ambient = s.ambient, *x = s.x, *v = s.v;
+  const char* fixed = s.fixed;
+  const Real t_ambient = s.t_ambient, shear_rate = s.shear_rate, mid_height = s.mid_height, dt = s.dt;
+  // The largest sum_h / C of the free grains: the smallest Gershgorin bound
+  // is its inverse.
+  Real most = 0.0;
+  std::array<Real, kChunk> h_over_c;  // NOLINT(cppcoreguidelines-pro-type-member-init): written before read
+  for (std::size_t begin = lo; begin < hi; begin += kChunk) {
+    const std::size_t end = std::min(hi, begin + kChunk);
+    Real* ratio = h_over_c.data() - begin;
 #pragma omp simd
-    for (std::size_t i = lo; i < hi; ++i) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const Real* row = sums + i * kStride;
       const Real* xi = x + 3 * i;
       const Real* vi = v + 3 * i;
-      Real rate = sums[i * row + f] + source[i];
-      rate += ambient[i] * (t_ambient - (gx * xi[0] + gy * xi[1] + gz * xi[2]) - th[i]);
-      rate /= capacity[i];
+      const bool free = fixed[i] == 0;
+      const Real inverse_c = 1.0 / capacity[i];
+      const Real h_over_ci = (ambient[i] + row[Fields]) * inverse_c;
+      ratio[i] = free ? h_over_ci : 0.0;
       const Real vx = vi[0] - shear_rate * (xi[1] - mid_height);  // v'_x
-      rate -= gx * vx + gy * vi[1] + gz * vi[2];
-      out[i] = fixed[i] != 0 ? th[i] : th[i] + dt * rate;
+      for (std::size_t f = 0; f < Fields; ++f) {
+        const Real th = theta[f][i];
+        Real rate = row[f] + source[i];
+        rate += ambient[i] * (t_ambient - (gx[f] * xi[0] + gy[f] * xi[1] + gz[f] * xi[2]) - th);
+        rate *= inverse_c;
+        rate -= gx[f] * vx + gy[f] * vi[1] + gz[f] * vi[2];
+        next[f][i] = free ? th + dt * rate : th;
+      }
     }
+#pragma omp simd reduction(max : most)
+    for (std::size_t k = 0; k < end - begin; ++k) most = most > h_over_c[k] ? most : h_over_c[k];
   }
-  return stable;
+  return most > 0.0 ? 1.0 / most : std::numeric_limits<Real>::infinity();
+}
+
+}  // namespace
+
+// Grains [lo, hi): the new theta into s.next, and the smallest Gershgorin
+// bound. On x86-64 also compiled for AVX2, picked at load time (twice the
+// grains per instruction: half the instructions of the pass on the bench);
+// the fused_range bodies are inlined into each clone (flatten). No FMA
+// contraction in this file (CMakeLists.txt): both give the same bits.
+#if GRANHEAT_SIMD_X86
+[[gnu::target_clones("avx2", "default")]]
+#endif
+[[gnu::flatten]] Real
+FusedThermalStep::range(std::size_t lo, std::size_t hi) const {
+  switch (fields) {  // at most 3 (begin_fused_step)
+    case 0: return fused_range<0>(*this, lo, hi);
+    case 1: return fused_range<1>(*this, lo, hi);
+    case 2: return fused_range<2>(*this, lo, hi);
+    default: return fused_range<3>(*this, lo, hi);
+  }
 }
 
 FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
@@ -91,6 +136,8 @@ FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState&
                                                              Real dt) {
   // The rates are those of conduction_rates + add_advection (h_i = 0 adds
   // nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
+  if (s.fields() > 3)  // as many as the contact pass fuses (detail::kMaxFusedFields)
+    throw Error("fused thermal step of " + std::to_string(s.fields()) + " temperature fields (at most 3)");
   rate_.resize(s.theta.size());
   static_assert(sizeof(Vec3) == 3 * sizeof(Real));
   return FusedThermalStep{heat_sums.data(),

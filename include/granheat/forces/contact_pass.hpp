@@ -145,8 +145,10 @@ namespace detail {
 }
 
 // Stage 2: what the laws read from the pair, the grains and the table.
-template <bool Rolling, bool Twisting, bool Conductance>
-[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, std::size_t begin, bool uniform_ks,
+// GrainConductivities: the grains' ks too (conductances with ks that differ
+// between grains; with one ks the laws use LawInputs::uniform_conductivity).
+template <bool Rolling, bool Twisting, bool GrainConductivities>
+[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, std::size_t begin,
                                      ContactBlock& b) {
   const Vec3* v = p.velocity.data();
   const Vec3* w = p.angular_velocity.data();
@@ -190,7 +192,7 @@ template <bool Rolling, bool Twisting, bool Conductance>
       b.roz[k] = r.z();
     }
     if constexpr (Twisting) b.twist[k] = table.twist_angle[c];
-    if (Conductance && !uniform_ks) {
+    if constexpr (GrainConductivities) {
       b.ks_i[k] = p.conductivity[static_cast<std::size_t>(i)];
       b.ks_j[k] = p.conductivity[static_cast<std::size_t>(j)];
     }
@@ -341,7 +343,10 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
       detail::prefetch_rows<kConduct>(p, table, out, Fields, std::min(end, block + kContactBlock),
                                       std::min(end, block + 2 * kContactBlock));
     gather_touching(geometry_in, table, block, std::min(end, block + kContactBlock), geometry, b);
-    gather_motion<Rolling, Twisting, kConductance>(p, table, block, in.uniform_conductivity >= 0.0, b);
+    if (kConductance && in.uniform_conductivity < 0.0)
+      gather_motion<Rolling, Twisting, true>(p, table, block, b);
+    else
+      gather_motion<Rolling, Twisting, false>(p, table, block, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
     // Stage 4, in pair order.
