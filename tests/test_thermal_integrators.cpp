@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "granheat/core/error.hpp"
@@ -540,5 +542,79 @@ INSTANTIATE_TEST_SUITE_P(LinearSolvers, CvodeSolver,
                            return std::string(info.param == CvodeLinearSolver::Klu ? "klu" : "gmres");
                          });
 
+// ------------------------------------------------------------ fused step
+//
+// FusedThermalStep::range against its formula, grain by grain: for field f
+//   theta_f' = theta_f + dt [(Q_f + P + h (T_amb - G_f.x - theta_f)) / C - G_f.v'],
+//   v' = v - gamma_dot (y - Ly/2) e_x, unchanged for a fixed grain,
+// and the bound min C / (h + sum_H) over the free grains. 1, 2 and 3 fields
+// (each compiled apart), over more grains than one chunk of the loop, in
+// uneven ranges.
+TEST(FusedThermalStep, IsForwardEulerOfTheSumsForEveryFieldCount) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<Real> u(-1.0, 1.0), positive(0.2, 2.0);
+  const std::size_t n = 700;
+  for (std::size_t fields = 1; fields <= 3; ++fields) {
+    SCOPED_TRACE(std::to_string(fields) + " fields");
+    std::vector<Vec3> gradients;
+    for (std::size_t f = 0; f < fields; ++f) gradients.push_back(Vec3(u(rng), u(rng), u(rng)));
+    ThermalState s(n, gradients);
+    s.ambient_temperature = 0.7;
+    std::vector<Vec3> x(n), v(n);
+    std::vector<Real> sums((fields + 1) * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      s.capacity[i] = positive(rng);
+      s.source[i] = u(rng);
+      s.ambient_conductance[i] = i % 3 == 0 ? 0.0 : positive(rng);
+      s.fixed[i] = i % 17 == 5 ? 1 : 0;
+      x[i] = Vec3(u(rng), u(rng), u(rng));
+      v[i] = Vec3(u(rng), u(rng), u(rng));
+      for (std::size_t f = 0; f <= fields; ++f) sums[i * (fields + 1) + f] = f < fields ? u(rng) : positive(rng);
+    }
+    for (Real& t : s.theta) t = u(rng);
+    s.capacity[42] = 1e-3;  // the smallest bound is this grain's...
+    s.fixed[43] = 1;
+    s.capacity[43] = 1e-6;  // ...not this fixed one's
+    const Real dt = 1e-3, shear_rate = 0.8, mid_height = 0.1;
+    ExplicitThermalIntegrator integrator;
+    const FusedThermalStep step =
+        integrator.begin_fused_step(s, sums, x, MeanFlowMotion{v.data(), shear_rate, mid_height}, dt);
+    Real stable = std::numeric_limits<Real>::infinity();
+    for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>(0, 1), {1, 300}, {300, 301}, {301, n}})
+      stable = std::min(stable, step.range(lo, hi));
+
+    Real expected_stable = std::numeric_limits<Real>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real sum_h = s.ambient_conductance[i] + sums[i * (fields + 1) + fields];
+      if (s.fixed[i] == 0) expected_stable = std::min(expected_stable, s.capacity[i] / sum_h);
+      for (std::size_t f = 0; f < fields; ++f) {
+        const Real th = s.theta[f * n + i];
+        const Vec3 g = gradients[f];
+        const Vec3 v_rel = v[i] - Vec3(shear_rate * (x[i].y() - mid_height), 0.0, 0.0);
+        const Real rate = (sums[i * (fields + 1) + f] + s.source[i] +
+                           s.ambient_conductance[i] * (s.ambient_temperature - g.dot(x[i]) - th)) /
+                              s.capacity[i] -
+                          g.dot(v_rel);
+        const Real expected = s.fixed[i] != 0 ? th : th + dt * rate;
+        ASSERT_NEAR(step.next[f * n + i], expected, 1e-14 * (1.0 + std::abs(dt * rate)))
+            << "grain " << i << " field " << f;
+      }
+    }
+    EXPECT_NEAR(stable, expected_stable, 1e-14 * expected_stable);
+    EXPECT_NEAR(stable, 1e-3 / (s.ambient_conductance[42] + sums[42 * (fields + 1) + fields]), 1e-14 * stable);
+  }
+}
+
+TEST(FusedThermalStep, RefusesFieldCountsTheContactPassDoesNotFuse) {
+  const std::size_t n = 4;
+  for (const std::size_t fields : {0, 4}) {
+    ThermalState s(n, std::vector<Vec3>(fields, Vec3::UnitX()));
+    std::vector<Real> sums((fields + 1) * n, 0.0);
+    std::vector<Vec3> x(n, Vec3::Zero()), v(n, Vec3::Zero());
+    ExplicitThermalIntegrator integrator;
+    EXPECT_THROW((void)integrator.begin_fused_step(s, sums, x, MeanFlowMotion{v.data(), 0.0, 0.0}, 1e-3), Error)
+        << fields << " fields";
+  }
+}
 }  // namespace
 }  // namespace granheat

@@ -102,6 +102,7 @@ Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
         rate += ambient[i] * (t_ambient - (gx[f] * xi[0] + gy[f] * xi[1] + gz[f] * xi[2]) - th);
         rate *= inverse_c;
         rate -= gx[f] * vx + gy[f] * vi[1] + gz[f] * vi[2];
+        // cppcheck-suppress unreadVariable ; a store through the field's pointer (a false positive)
         next[f][i] = free ? th + dt * rate : th;
       }
     }
@@ -123,8 +124,7 @@ Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
 #endif
 [[gnu::flatten]] Real
 FusedThermalStep::range(std::size_t lo, std::size_t hi) const {
-  switch (fields) {  // at most 3 (begin_fused_step)
-    case 0: return fused_range<0>(*this, lo, hi);
+  switch (fields) {  // 1 to 3 (begin_fused_step)
     case 1: return fused_range<1>(*this, lo, hi);
     case 2: return fused_range<2>(*this, lo, hi);
     default: return fused_range<3>(*this, lo, hi);
@@ -136,8 +136,8 @@ FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState&
                                                              Real dt) {
   // The rates are those of conduction_rates + add_advection (h_i = 0 adds
   // nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
-  if (s.fields() > 3)  // as many as the contact pass fuses (detail::kMaxFusedFields)
-    throw Error("fused thermal step of " + std::to_string(s.fields()) + " temperature fields (at most 3)");
+  if (s.fields() == 0 || s.fields() > 3)  // at most as many as the contact pass fuses (detail::kMaxFusedFields)
+    throw Error("fused thermal step of " + std::to_string(s.fields()) + " temperature fields (1 to 3)");
   rate_.resize(s.theta.size());
   static_assert(sizeof(Vec3) == 3 * sizeof(Real));
   return FusedThermalStep{heat_sums.data(),
