@@ -63,7 +63,7 @@ namespace {
 // reduction is a loop of its own over the chunk (in the same loop it keeps
 // GCC from vectorizing the update).
 template <std::size_t Fields>
-Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
+[[gnu::always_inline]] inline Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
   constexpr std::size_t kStride = Fields + 1;  // heat_sums_stride(Fields)
   constexpr std::size_t kChunk = 256;
   std::array<const Real*, Fields> theta{};
@@ -112,24 +112,28 @@ Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
   return most > 0.0 ? 1.0 / most : std::numeric_limits<Real>::infinity();
 }
 
-}  // namespace
-
-// Grains [lo, hi): the new theta into s.next, and the smallest Gershgorin
-// bound. On x86-64 also compiled for AVX2, picked at load time (twice the
-// grains per instruction: half the instructions of the pass on the bench);
-// the fused_range bodies are inlined into each clone (flatten). No FMA
-// contraction in this file (CMakeLists.txt): both give the same bits.
+// FusedThermalStep::range, also compiled for AVX2 on x86-64 and picked at
+// load time (twice the grains per instruction: half the instructions of the
+// pass on the bench); the fused_range bodies are inlined into each clone
+// (always_inline). No FMA contraction in this file (CMakeLists.txt): both
+// give the same bits. A function of this file only: clang wants every
+// declaration of a multiversioned function to carry the attribute.
 #if GRANHEAT_SIMD_X86
 [[gnu::target_clones("avx2", "default")]]
 #endif
-[[gnu::flatten]] Real
-FusedThermalStep::range(std::size_t lo, std::size_t hi) const {
-  switch (fields) {  // 1 to 3 (begin_fused_step)
-    case 1: return fused_range<1>(*this, lo, hi);
-    case 2: return fused_range<2>(*this, lo, hi);
-    default: return fused_range<3>(*this, lo, hi);
+Real fused_range_for_fields(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
+  switch (s.fields) {  // 1 to 3 (begin_fused_step)
+    case 1: return fused_range<1>(s, lo, hi);
+    case 2: return fused_range<2>(s, lo, hi);
+    default: return fused_range<3>(s, lo, hi);
   }
 }
+
+}  // namespace
+
+// Grains [lo, hi): the new theta into s.next, and the smallest Gershgorin
+// bound.
+Real FusedThermalStep::range(std::size_t lo, std::size_t hi) const { return fused_range_for_fields(*this, lo, hi); }
 
 FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
                                                              const std::vector<Vec3>& x, const MeanFlowMotion& motion,
