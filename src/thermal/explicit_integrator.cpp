@@ -64,7 +64,7 @@ namespace {
 // GCC from vectorizing the update).
 template <std::size_t Fields>
 [[gnu::always_inline]] inline Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
-  constexpr std::size_t kStride = Fields + 1;  // heat_sums_stride(Fields)
+  constexpr std::size_t kStride = heat_sums_stride(Fields);
   constexpr std::size_t kChunk = 256;
   std::array<const Real*, Fields> theta{};
   std::array<Real*, Fields> next{};
@@ -145,7 +145,6 @@ FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState&
   rate_.resize(s.theta.size());
   static_assert(sizeof(Vec3) == 3 * sizeof(Real));
   return FusedThermalStep{heat_sums.data(),
-                          heat_sums_stride(s.fields()),
                           s.fields(),
                           s.grains,
                           s.capacity.data(),

@@ -87,7 +87,7 @@ struct ConductionInPass {
 // i * stride on, stride = fields + 1:
 //   [i * stride + f] = sum_c H_c (G_f . r_c + theta_j - theta_i) (heat into i),
 //   [i * stride + fields] = sum_c H_c.
-[[nodiscard]] inline std::size_t heat_sums_stride(std::size_t fields) { return fields + 1; }
+[[nodiscard]] constexpr std::size_t heat_sums_stride(std::size_t fields) { return fields + 1; }
 
 // Where one thread accumulates its per-grain sums: thread 0 straight into the
 // particles' arrays (and the caller's heat arrays), the others into scratch
@@ -232,7 +232,7 @@ inline constexpr Index kNoGrain = -1;
 // HeatSums row (inflow per field, then sum_c H_c) is kept with the force.
 template <std::size_t Fields>
 struct FirstGrainSums {
-  static constexpr std::size_t kStride = Fields + 1;  // heat_sums_stride(Fields)
+  static constexpr std::size_t kStride = heat_sums_stride(Fields);
   Index grain = kNoGrain;
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
   std::array<Real, kStride> heat{};
@@ -265,7 +265,7 @@ struct FirstGrainSums {
 // reload them.
 template <std::size_t Fields>
 struct StageFourHeat {
-  static constexpr std::size_t kStride = Fields + 1;
+  static constexpr std::size_t kStride = heat_sums_stride(Fields);
   std::array<const Real*, Fields> theta{};
   std::array<Real, Fields> gx{}, gy{}, gz{};
   Real* rows = nullptr;

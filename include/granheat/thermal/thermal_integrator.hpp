@@ -69,8 +69,8 @@ struct MeanFlowMotion {
 // the new theta of a range of grains into scratch (independent per grain)
 // and returns the range's smallest stability bound.
 struct FusedThermalStep {
-  const Real* sums;  // HeatSums layout: [i * stride + f] inflow of field f, [i * stride + fields] sum_c H_c
-  std::size_t stride, fields, grains;
+  const Real* sums;  // HeatSums layout, stride fields + 1: [i * stride + f] inflow of field f, then sum_c H_c
+  std::size_t fields, grains;
   const Real *capacity, *source, *ambient;
   const char* fixed;
   const Real* x;         // positions, x y z per grain
