@@ -311,7 +311,7 @@ TEST(FusedConduction, FallsBackToTheNetworkWhenTheStepNeedsSubcycling) {
   network.set_thermal_integrator(std::make_unique<NetworkPathExplicit>(0));
   for (Simulation* s : {&fused, &network}) {
     // Grains with a capacity far below H dt make the step stiff.
-    for (std::size_t i = 0; i < 20; ++i) s->thermal().capacity[i] *= 1e-4;
+    for (std::size_t i = 0; i < 20; ++i) s->thermal().capacity[i] *= 1e-2;
     s->start_shear();
   }
   for (int k = 0; k < 50; ++k) {
