@@ -86,37 +86,41 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-pass-failed)
   endforeach()
 endif()
-add_library(granheat_core STATIC ${GRANHEAT_SOURCES})
-target_compile_definitions(granheat_core PRIVATE GRANHEAT_SIMD_X86=$<BOOL:${GRANHEAT_SIMD_X86}>)
-target_include_directories(granheat_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_include_directories(granheat_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(granheat_core PUBLIC GRANHEAT_VERSION="${PROJECT_VERSION}")
-target_link_libraries(granheat_core PUBLIC
-  Eigen3::Eigen
-  SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
-  ${HDF5_C_LIBRARIES}
-  tomlplusplus::tomlplusplus
-  OpenMP::OpenMP_CXX)
-target_compile_options(granheat_core PRIVATE ${GRANHEAT_WARNINGS})
-
-# No FMA contraction with the host ISA either: every kernel and code path
-# keeps the portable build's bits (tests compare them bitwise), and the
-# gain of the host ISA is its wider vectors, not the fused roundings.
-if(GRANHEAT_NATIVE)
-  target_compile_options(granheat_core PUBLIC -march=native -ffp-contract=off)
-endif()
-# sqrt and friends without errno: the compiler then emits the bare sqrtsd and
-# may drop unused results (no finite-input behaviour changes).
-target_compile_options(granheat_core PUBLIC -fno-math-errno)
-# ASan + UBSan for everything that links granheat_core; every UBSan report is
-# fatal (-fno-sanitize-recover=all), so a test with undefined behaviour fails.
-# _GLIBCXX_ASSERTIONS adds libstdc++'s cheap bounds and precondition checks
-# (operator[], front(), ...), which ASan misses inside a vector's capacity.
-if(GRANHEAT_SANITIZE)
-  target_compile_options(granheat_core PUBLIC -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  target_compile_definitions(granheat_core PUBLIC _GLIBCXX_ASSERTIONS)
-  target_link_options(granheat_core PUBLIC -fsanitize=address,undefined)
-endif()
+# granheat_core's settings, in a function: the fuzzers link a library of
+# only the sources they exercise, built the same way (see the fuzzers block).
+function(granheat_add_library name)
+  add_library(${name} STATIC ${ARGN})
+  target_compile_definitions(${name} PRIVATE GRANHEAT_SIMD_X86=$<BOOL:${GRANHEAT_SIMD_X86}>)
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_include_directories(${name} SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
+  target_compile_definitions(${name} PUBLIC GRANHEAT_VERSION="${PROJECT_VERSION}")
+  target_link_libraries(${name} PUBLIC
+    Eigen3::Eigen
+    SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
+    ${HDF5_C_LIBRARIES}
+    tomlplusplus::tomlplusplus
+    OpenMP::OpenMP_CXX)
+  target_compile_options(${name} PRIVATE ${GRANHEAT_WARNINGS})
+  # No FMA contraction with the host ISA either: every kernel and code path
+  # keeps the portable build's bits (tests compare them bitwise), and the
+  # gain of the host ISA is its wider vectors, not the fused roundings.
+  if(GRANHEAT_NATIVE)
+    target_compile_options(${name} PUBLIC -march=native -ffp-contract=off)
+  endif()
+  # sqrt and friends without errno: the compiler then emits the bare sqrtsd and
+  # may drop unused results (no finite-input behaviour changes).
+  target_compile_options(${name} PUBLIC -fno-math-errno)
+  # ASan + UBSan for everything that links the library; every UBSan report is
+  # fatal (-fno-sanitize-recover=all), so a test with undefined behaviour fails.
+  # _GLIBCXX_ASSERTIONS adds libstdc++'s cheap bounds and precondition checks
+  # (operator[], front(), ...), which ASan misses inside a vector's capacity.
+  if(GRANHEAT_SANITIZE)
+    target_compile_options(${name} PUBLIC -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+    target_compile_definitions(${name} PUBLIC _GLIBCXX_ASSERTIONS)
+    target_link_options(${name} PUBLIC -fsanitize=address,undefined)
+  endif()
+endfunction()
+granheat_add_library(granheat_core ${GRANHEAT_SOURCES})
 
 add_executable(granheat src/main.cpp)
 target_link_libraries(granheat PRIVATE granheat_core CLI11::CLI11)
@@ -187,8 +191,12 @@ endif()
 # ---------------------------------------------------------------------------
 # Fuzzers (owned by build/CI; see fuzz/README.md)
 # libFuzzer targets; needs clang (-DCMAKE_CXX_COMPILER=clang++
-# -DCMAKE_C_COMPILER=clang). The whole of granheat_core is instrumented for
-# coverage + ASan + UBSan so the fuzzers see into the parser and the reader.
+# -DCMAKE_C_COMPILER=clang). They link granheat_fuzz_subject, the sources
+# they exercise (the config parser and the HDF5 reader, with what those
+# call), instrumented for coverage + ASan + UBSan so that the fuzzers see
+# into all of it; building it instead of the whole of granheat_core keeps
+# the fuzz gate short. A new dependency of these sources shows as an
+# undefined reference when the fuzzers link: add its source here.
 # ---------------------------------------------------------------------------
 option(GRANHEAT_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 if(GRANHEAT_FUZZ)
@@ -196,20 +204,25 @@ if(GRANHEAT_FUZZ)
     message(FATAL_ERROR "GRANHEAT_FUZZ=ON needs clang: configure with "
                         "-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
   endif()
+  granheat_add_library(granheat_fuzz_subject
+    ${PROJECT_SOURCE_DIR}/src/scenario/config.cpp
+    ${PROJECT_SOURCE_DIR}/src/scenario/derived.cpp
+    ${PROJECT_SOURCE_DIR}/src/contact/restitution.cpp
+    ${PROJECT_SOURCE_DIR}/src/io/hdf5_file.cpp)
   set(GRANHEAT_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
-  target_compile_options(granheat_core PUBLIC -fsanitize=fuzzer-no-link ${GRANHEAT_FUZZ_FLAGS})
-  target_link_options(granheat_core PUBLIC -fsanitize=address,undefined)
+  target_compile_options(granheat_fuzz_subject PUBLIC -fsanitize=fuzzer-no-link ${GRANHEAT_FUZZ_FLAGS})
+  target_link_options(granheat_fuzz_subject PUBLIC -fsanitize=address,undefined)
   file(GLOB GRANHEAT_FUZZ_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
   foreach(fuzz_src ${GRANHEAT_FUZZ_SOURCES})
     get_filename_component(fuzz_name ${fuzz_src} NAME_WE)
     add_executable(${fuzz_name} ${fuzz_src})
-    target_link_libraries(${fuzz_name} PRIVATE granheat_core)
+    target_link_libraries(${fuzz_name} PRIVATE granheat_fuzz_subject)
     target_compile_options(${fuzz_name} PRIVATE ${GRANHEAT_WARNINGS} -fsanitize=fuzzer)
     target_link_options(${fuzz_name} PRIVATE -fsanitize=fuzzer)
   endforeach()
   # Seed generator for fuzz/corpus/hdf5 (not a fuzzer; plain executable).
   add_executable(make_hdf5_seeds ${PROJECT_SOURCE_DIR}/fuzz/make_hdf5_seeds.cpp)
-  target_link_libraries(make_hdf5_seeds PRIVATE granheat_core)
+  target_link_libraries(make_hdf5_seeds PRIVATE granheat_fuzz_subject)
   target_compile_options(make_hdf5_seeds PRIVATE ${GRANHEAT_WARNINGS})
 endif()
 # --------------------------- end of fuzzers block --------------------------
