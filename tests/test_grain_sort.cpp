@@ -26,6 +26,37 @@ namespace {
 
 using thermal_test::sheared_packing;
 
+// The in-place permute (cycle following, with reused flags) against a copy
+// of every item from its order: the identity, random permutations of every
+// length up to 40, a type with a non-trivial move.
+TEST(Permute, InPlaceEqualsTheCopyOfEachItemFromItsOrder) {
+  std::mt19937 rng(11);
+  std::vector<char> moved;
+  for (std::size_t n = 0; n <= 40; ++n) {
+    for (int trial = 0; trial < 4; ++trial) {
+      std::vector<std::size_t> order(n);
+      std::iota(order.begin(), order.end(), std::size_t{0});
+      if (trial > 0) std::shuffle(order.begin(), order.end(), rng);
+      std::vector<double> values(n);
+      std::vector<std::string> names(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        values[k] = 0.5 * static_cast<double>(k) + 1.0;
+        names[k] = "grain " + std::to_string(k);
+      }
+      std::vector<double> expected_values;
+      std::vector<std::string> expected_names;
+      for (std::size_t k : order) {
+        expected_values.push_back(values[k]);
+        expected_names.push_back(names[k]);
+      }
+      permute(values, order, moved);
+      permute(names, order, moved);
+      EXPECT_EQ(values, expected_values) << n << " items, trial " << trial;
+      EXPECT_EQ(names, expected_names) << n << " items, trial " << trial;
+    }
+  }
+}
+
 TEST(ContactTable, RenumberKeepsEachPairsHistorySeenFromItsFirstGrain) {
   ContactTable t = test::table_of({{0, 1}, {0, 2}, {1, 2}});
   for (std::size_t c = 0; c < 3; ++c) {

@@ -1,5 +1,6 @@
-// No heap allocation in the step loop: between neighbour-list rebuilds (and
-// spatial sorts) a time step reuses every buffer, with the thermal model on
+// No heap allocation in the step loop: a time step reuses every buffer,
+// and so do the neighbour-list rebuilds and the spatial sorts once the
+// buffers have their size; with the thermal model on
 // or off, the fused explicit conduction, the network path or CVODE with its
 // matrix-free SPGMR, on one thread or several. The test binary counts every
 // operator new. (Not covered: CVODE with KLU, which assembles its sparse
@@ -105,6 +106,30 @@ INSTANTIATE_TEST_SUITE_P(
         StepCase{"cvode_gmres",
                  {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.integrator=\"cvode\""}}),
     [](const ::testing::TestParamInfo<StepCase>& info) { return std::string(info.param.name); });
+
+// A spatial sort (numerics.sort_every, Simulation::sort_grains) permutes
+// every grain array, the temperatures, the shear-heating deposits and the
+// contact table in place, with scratch kept from the sorts before; the
+// rebuild after it reuses the list's memory. Once two sorts have sized it
+// all, steps with sorts and rebuilds allocate nothing.
+TEST(SortingStepLoop, AllocatesNothingOnceTwoSortsHaveSizedTheScratch) {
+  if (!GRANHEAT_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocations are not counted under AddressSanitizer";
+  const thermal_test::Packing& pk = thermal_test::sheared_packing();
+  Simulation sim(parse_config("",
+                              {"grains.count=300", "grains.seed=7", "numerics.sort_every=10", "thermal.enabled=true",
+                               "thermal.gradient=[0, 1, 0]", "heating.shear_heating=true"},
+                              "<allocation test>"),
+                 pk.particles, pk.cell);
+  sim.start_shear();
+  for (int k = 0; k < 25; ++k) sim.step();  // two sorts
+  const long sorts = sim.last_sort_step(), builds = sim.neighbors().builds();
+  const long before = g_allocations.load();
+  for (int k = 0; k < 30; ++k) sim.step();
+  const long allocations = g_allocations.load() - before;
+  ASSERT_EQ(sim.last_sort_step(), sorts + 30) << "three sorts in the window";
+  ASSERT_GE(sim.neighbors().builds(), builds + 3) << "a rebuild after each sort";
+  EXPECT_EQ(allocations, 0) << "operator new calls in 30 steps with 3 sorts";
+}
 
 // A neighbour-list rebuild (the list, then the table's merge of history)
 // reuses the memory of the ones before: fresh memory costs a page fault per

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <map>
+#include <numeric>
 #include <vector>
 
 #include "test_support.hpp"
@@ -51,6 +52,32 @@ TEST(SpatialSort, IsAPermutationThatBringsNeighboursClose) {
   // boundaries cost more than the slab distance.)
   EXPECT_GT(before, 2500.0);
   EXPECT_LT(after, 600.0) << "before " << before;
+}
+
+// The order is a stable sort by cell, x fastest in a cube (cells of the
+// bin's width, counted here by brute force): the grains of one cell keep
+// their index order. Computed into reused scratch, it equals the order
+// returned by the allocating form.
+TEST(SpatialSort, OrderIsAStableSortByCell) {
+  const Vec3 L(12.0, 12.0, 12.0);
+  const Particles p = test::random_grains(3000, L, 1.0, 0.2, 3);
+  const Real bin = 2.0;  // 6 x 6 x 6 cells, ~14 grains each
+  std::vector<long> cell(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x = p.position[i];
+    const auto c = [&](int a) { return static_cast<long>(x[a] / bin); };
+    cell[i] = (c(2) * 6 + c(1)) * 6 + c(0);
+  }
+  std::vector<std::size_t> expected(p.size());
+  std::iota(expected.begin(), expected.end(), std::size_t{0});
+  std::stable_sort(expected.begin(), expected.end(), [&](std::size_t a, std::size_t b) { return cell[a] < cell[b]; });
+  EXPECT_EQ(p.spatial_order(L, bin), expected);
+  PermutationScratch scratch;
+  scratch.order.assign(7, 0);  // stale contents are overwritten
+  for (int pass = 0; pass < 2; ++pass) {
+    p.spatial_order(L, bin, scratch);
+    EXPECT_EQ(scratch.order, expected) << "pass " << pass;
+  }
 }
 
 // In an elongated box the long axis is the slowest of the order, so that a

@@ -255,14 +255,17 @@ ThermalMeasurement Simulation::measure_thermal() const {
 }
 
 void Simulation::sort_grains() {
-  const std::vector<std::size_t> order = particles_.spatial_order(cell_.lengths(), particles_.max_diameter());
-  std::vector<std::size_t> new_index(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
-  particles_.permute(order);
-  if (thermal_integrator_) thermal_.permute(order);
-  permute(heat_deposit_, order);
-  permute(reference_diameter_, order);
-  table_.renumber(new_index);
+  // In place, with scratch kept from the sorts before: no allocation in the step loop.
+  PermutationScratch& s = sort_scratch_;
+  particles_.spatial_order(cell_.lengths(), particles_.max_diameter(), s);
+  const std::vector<std::size_t>& order = s.order;
+  s.new_index.resize(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) s.new_index[order[k]] = k;
+  particles_.permute(order, s.moved);
+  if (thermal_integrator_) thermal_.permute(order, s.moved);
+  permute(heat_deposit_, order, s.moved);
+  permute(reference_diameter_, order, s.moved);
+  table_.renumber(s.new_index, s);
   network_current_ = false;
   last_sort_step_ = steps_;
 }

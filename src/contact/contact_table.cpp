@@ -8,6 +8,11 @@
 namespace granheat {
 
 void ContactTable::renumber(const std::vector<std::size_t>& new_index) {
+  PermutationScratch scratch;
+  renumber(new_index, scratch);
+}
+
+void ContactTable::renumber(const std::vector<std::size_t>& new_index, PermutationScratch& scratch) {
   const std::size_t m = size();
   for (std::size_t c = 0; c < m; ++c) {
     const auto i = static_cast<Index>(new_index[static_cast<std::size_t>(first[c])]);
@@ -19,17 +24,19 @@ void ContactTable::renumber(const std::vector<std::size_t>& new_index) {
       rolling_angle[c] = -rolling_angle[c];
     }
   }
-  std::vector<std::size_t> order(m);
+  std::vector<std::size_t>& order = scratch.pair_order;
+  order.resize(m);
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return first[a] < first[b] || (first[a] == first[b] && second[a] < second[b]);
   });
-  permute(first, order);
-  permute(second, order);
-  permute(tangential_displacement, order);
-  permute(rolling_angle, order);
-  permute(twist_angle, order);
-  permute(contact_radius, order);
+  std::vector<char>& moved = scratch.moved;
+  permute(first, order, moved);
+  permute(second, order, moved);
+  permute(tangential_displacement, order, moved);
+  permute(rolling_angle, order, moved);
+  permute(twist_angle, order, moved);
+  permute(contact_radius, order, moved);
 }
 
 namespace {

@@ -40,12 +40,19 @@ Real Particles::mean_diameter() const {
 Real Particles::total_mass() const { return std::accumulate(mass.begin(), mass.end(), 0.0); }
 
 std::vector<std::size_t> Particles::spatial_order(const Vec3& lengths, Real bin) const {
+  PermutationScratch scratch;
+  spatial_order(lengths, bin, scratch);
+  return std::move(scratch.order);
+}
+
+void Particles::spatial_order(const Vec3& lengths, Real bin, PermutationScratch& scratch) const {
   std::array<long, 3> nb{};
   for (int a = 0; a < 3; ++a) nb[a] = std::max(1L, static_cast<long>(lengths[a] / bin));
   // The axis with the most bins slowest: a layer of the other two is the
   // smallest, and so is the memory distance to the next layer's neighbours.
   std::array<int, 3> axes{0, 1, 2};  // fast, mid, slow
-  std::stable_sort(axes.begin(), axes.end(), [&](int a, int b) { return nb[a] < nb[b]; });
+  // (std::sort with the axis as tie-break: std::stable_sort would allocate a buffer.)
+  std::sort(axes.begin(), axes.end(), [&](int a, int b) { return nb[a] < nb[b] || (nb[a] == nb[b] && a < b); });
   const int fast = axes[0], mid = axes[1], slow = axes[2];
   auto cell_of = [&](const Vec3& x) {
     std::array<long, 3> c{};
@@ -53,26 +60,34 @@ std::vector<std::size_t> Particles::spatial_order(const Vec3& lengths, Real bin)
       c[a] = std::clamp(static_cast<long>(x[a] / lengths[a] * static_cast<Real>(nb[a])), 0L, nb[a] - 1);
     return (c[slow] * nb[mid] + c[mid]) * nb[fast] + c[fast];
   };
-  std::vector<long> key(size());
+  std::vector<long>& key = scratch.key;
+  key.resize(size());
   for (std::size_t i = 0; i < size(); ++i) key[i] = cell_of(position[i]);
-  std::vector<std::size_t> order(size());
+  std::vector<std::size_t>& order = scratch.order;
+  order.resize(size());
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
-  return order;
+  // By cell, then by index: a stable sort by cell, without std::stable_sort's buffer.
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
 }
 
 void Particles::permute(const std::vector<std::size_t>& order) {
-  granheat::permute(id, order);
-  granheat::permute(position, order);
-  granheat::permute(velocity, order);
-  granheat::permute(angular_velocity, order);
-  granheat::permute(force, order);
-  granheat::permute(torque, order);
-  granheat::permute(diameter, order);
-  granheat::permute(mass, order);
-  granheat::permute(inertia, order);
-  granheat::permute(conductivity, order);
-  granheat::permute(heat_capacity, order);
+  std::vector<char> moved;
+  permute(order, moved);
+}
+
+void Particles::permute(const std::vector<std::size_t>& order, std::vector<char>& moved) {
+  granheat::permute(id, order, moved);
+  granheat::permute(position, order, moved);
+  granheat::permute(velocity, order, moved);
+  granheat::permute(angular_velocity, order, moved);
+  granheat::permute(force, order, moved);
+  granheat::permute(torque, order, moved);
+  granheat::permute(diameter, order, moved);
+  granheat::permute(mass, order, moved);
+  granheat::permute(inertia, order, moved);
+  granheat::permute(conductivity, order, moved);
+  granheat::permute(heat_capacity, order, moved);
 }
 
 void Particles::sort_spatially(const Vec3& lengths, Real bin) {

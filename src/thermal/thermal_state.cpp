@@ -9,14 +9,16 @@
 namespace granheat {
 
 void ThermalState::permute(const std::vector<std::size_t>& order) {
-  std::vector<Real> moved(theta.size());
-  for (std::size_t f = 0; f < fields(); ++f)
-    for (std::size_t k = 0; k < grains; ++k) moved[f * grains + k] = theta[f * grains + order[k]];
-  theta = std::move(moved);
-  granheat::permute(capacity, order);
-  granheat::permute(source, order);
-  granheat::permute(fixed, order);
-  granheat::permute(ambient_conductance, order);
+  std::vector<char> moved;
+  permute(order, moved);
+}
+
+void ThermalState::permute(const std::vector<std::size_t>& order, std::vector<char>& moved) {
+  for (std::size_t f = 0; f < fields(); ++f) granheat::permute(field(f), grains, order, moved);
+  granheat::permute(capacity, order, moved);
+  granheat::permute(source, order, moved);
+  granheat::permute(fixed, order, moved);
+  granheat::permute(ambient_conductance, order, moved);
 }
 
 void conduction_rates(const ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& positions,

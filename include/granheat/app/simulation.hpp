@@ -25,6 +25,7 @@
 #include "granheat/cell/normal_stress_control.hpp"
 #include "granheat/contact/contact_model.hpp"
 #include "granheat/contact/contact_table.hpp"
+#include "granheat/core/permute.hpp"
 #include "granheat/core/timers.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/forces/threaded_contact_pass.hpp"
@@ -187,6 +188,7 @@ class Simulation {
   std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
   std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
   std::vector<Real> reference_diameter_;  // thermal expansion: diameters at the initial temperature
+  PermutationScratch sort_scratch_;       // sort_grains, reused
   Real external_work_ = 0.0, heat_generated_ = 0.0;
   Real last_power_ = 0.0;
   bool has_last_power_ = false;

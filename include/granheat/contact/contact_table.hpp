@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "granheat/core/permute.hpp"
 #include "granheat/core/types.hpp"
 
 namespace granheat {
@@ -36,6 +37,9 @@ struct ContactTable {
   // relative to i; the twist angle, about n = r_c / |r_c|, flips twice and
   // is unchanged), and the table is sorted again by (first, second).
   void renumber(const std::vector<std::size_t>& new_index);
+  // The same with scratch.pair_order and scratch.moved: no allocation once
+  // they have the size.
+  void renumber(const std::vector<std::size_t>& new_index, PermutationScratch& scratch);
 
   void reset_history(std::size_t c) {
     tangential_displacement[c].setZero();

@@ -47,8 +47,13 @@ struct Particles {
   // grains); equal counts keep x fastest, then y, then z (x, the shear
   // direction, fastest: the mean flow moves a grain along its row).
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Vec3& lengths, Real bin) const;
-  // Every grain's data, id included, moves from index order[k] to k.
+  // The same order into scratch.order (scratch.key holds the cells): no
+  // allocation once both have the grains' count.
+  void spatial_order(const Vec3& lengths, Real bin, PermutationScratch& scratch) const;
+  // Every grain's data, id included, moves from index order[k] to k, in
+  // place (`moved`: granheat::permute).
   void permute(const std::vector<std::size_t>& order);
+  void permute(const std::vector<std::size_t>& order, std::vector<char>& moved);
   // permute(spatial_order(...)), then ids renumbered to the new indices:
   // for a new sample, before anything indexes the grains.
   void sort_spatially(const Vec3& lengths, Real bin);

@@ -47,6 +47,7 @@ struct ThermalState {
   }
   // Every grain's values move from index order[k] to k (Particles::permute).
   void permute(const std::vector<std::size_t>& order);
+  void permute(const std::vector<std::size_t>& order, std::vector<char>& moved);  // in place, no allocation
   // Total heat sum_i C_i theta_i of a field (conserved by conduction alone).
   [[nodiscard]] Real heat(std::size_t f) const {
     Real h = 0;
