@@ -4,6 +4,7 @@
 #include <array>
 #include <numbers>
 #include <numeric>
+#include <tuple>
 
 namespace granheat {
 
@@ -52,7 +53,7 @@ void Particles::spatial_order(const Vec3& lengths, Real bin, PermutationScratch&
   // smallest, and so is the memory distance to the next layer's neighbours.
   std::array<int, 3> axes{0, 1, 2};  // fast, mid, slow
   // (std::sort with the axis as tie-break: std::stable_sort would allocate a buffer.)
-  std::sort(axes.begin(), axes.end(), [&](int a, int b) { return nb[a] < nb[b] || (nb[a] == nb[b] && a < b); });
+  std::sort(axes.begin(), axes.end(), [&](int a, int b) { return std::tie(nb[a], a) < std::tie(nb[b], b); });
   const int fast = axes[0], mid = axes[1], slow = axes[2];
   auto cell_of = [&](const Vec3& x) {
     std::array<long, 3> c{};
@@ -68,7 +69,7 @@ void Particles::spatial_order(const Vec3& lengths, Real bin, PermutationScratch&
   std::iota(order.begin(), order.end(), std::size_t{0});
   // By cell, then by index: a stable sort by cell, without std::stable_sort's buffer.
   std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
+            [&](std::size_t a, std::size_t b) { return std::tie(key[a], a) < std::tie(key[b], b); });
 }
 
 void Particles::permute(const std::vector<std::size_t>& order) {
