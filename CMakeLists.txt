@@ -172,6 +172,10 @@ if(GRANHEAT_TESTS)
     target_compile_definitions(granheat_tests PRIVATE GRANHEAT_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   endif()
   add_dependencies(granheat_tests granheat)
+  # Each test file has its own helpers in an anonymous namespace, often under
+  # the same names (small_config, ...): the tests never build as unity files
+  # (CMAKE_UNITY_BUILD, which .ci/gates uses for the library).
+  set_target_properties(granheat_tests PROPERTIES UNITY_BUILD OFF)
   gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
