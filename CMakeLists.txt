@@ -176,6 +176,15 @@ if(GRANHEAT_TESTS)
   # the same names (small_config, ...): the tests never build as unity files
   # (CMAKE_UNITY_BUILD, which .ci/gates uses for the library).
   set_target_properties(granheat_tests PROPERTIES UNITY_BUILD OFF)
+  # The headers most test files include, precompiled once (the sanitize gate:
+  # a quarter less time per test file under clang with ASan). Off by
+  # default, so that the normal build still catches a missing include.
+  option(GRANHEAT_TESTS_PCH "Precompile the tests' common headers" OFF)
+  if(GRANHEAT_TESTS_PCH)
+    target_precompile_headers(granheat_tests PRIVATE
+      <gtest/gtest.h> <Eigen/Dense> <algorithm> <cmath> <filesystem> <random> <string> <vector>
+      ${PROJECT_SOURCE_DIR}/include/granheat/app/simulation.hpp)
+  endif()
   gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
