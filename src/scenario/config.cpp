@@ -278,7 +278,11 @@ Field vec3(std::string_view section, std::string_view name, Get get, Range range
           [get, range](Config& c, const toml::node& n, const std::string& key) { get(c) = read_vec3(n, key, range); },
           [get](const Config& c) -> std::optional<std::string> {
             const auto& v = get(c);
-            return "[" + toml_float(v[0]) + ", " + toml_float(v[1]) + ", " + toml_float(v[2]) + "]";
+            // Appended piece by piece: GCC 12 warns (-Wrestrict, a false
+            // positive, GCC PR 105651) on "literal" + std::string&&.
+            std::string text = "[";
+            for (int a = 0; a < 3; ++a) text.append(a > 0 ? ", " : "").append(toml_float(v[a]));
+            return text.append("]");
           }};
 }
 

@@ -157,7 +157,7 @@ Sweep parse_sweep(const std::string& text, const std::string& path) {
       const std::string& v = values[k][combos[r][k]];
       run.parameters.emplace_back(sw.swept_keys[k], v);
       run.overrides.push_back(sw.swept_keys[k] + "=" + v);
-      run.name += "_" + name_part(sw.swept_keys[k], v);
+      run.name.append("_").append(name_part(sw.swept_keys[k], v));  // not "_" + ...: GCC 12 -Wrestrict false positive
     }
     try {
       run.config = parse_config(base_text.str(), run.overrides, sw.base);
