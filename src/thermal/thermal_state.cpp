@@ -8,11 +8,6 @@
 
 namespace granheat {
 
-void ThermalState::permute(const std::vector<std::size_t>& order) {
-  std::vector<char> moved;
-  permute(order, moved);
-}
-
 void ThermalState::permute(const std::vector<std::size_t>& order, std::vector<char>& moved) {
   for (std::size_t f = 0; f < fields(); ++f) granheat::permute(field(f), grains, order, moved);
   granheat::permute(capacity, order, moved);

@@ -42,10 +42,4 @@ void permute(std::vector<T>& v, const std::vector<std::size_t>& order, std::vect
   if (!v.empty()) permute(v.data(), v.size(), order, moved);
 }
 
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::size_t>& order) {
-  std::vector<char> moved;
-  permute(v, order, moved);
-}
-
 }  // namespace granheat

@@ -46,8 +46,8 @@ struct ThermalState {
     return gradient[f].dot(x) + theta[f * grains + i];
   }
   // Every grain's values move from index order[k] to k (Particles::permute).
-  void permute(const std::vector<std::size_t>& order);
-  void permute(const std::vector<std::size_t>& order, std::vector<char>& moved);  // in place, no allocation
+  // In place, with `moved` as scratch (granheat::permute): no allocation.
+  void permute(const std::vector<std::size_t>& order, std::vector<char>& moved);
   // Total heat sum_i C_i theta_i of a field (conserved by conduction alone).
   [[nodiscard]] Real heat(std::size_t f) const {
     Real h = 0;
