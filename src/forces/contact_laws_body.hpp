@@ -133,10 +133,12 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
   const Real* diameter = in.diameter;
   const Index* first = in.first;
   const Index* second = in.second;
+  const Real* radius = in.contact_radius;
   const Real lx = in.length[0], ly = in.length[1], lz = in.length[2];
   const Real inv_lx = in.inverse_length[0], inv_ly = in.inverse_length[1], inv_lz = in.inverse_length[2];
   const Real offset = in.shear_offset;
-#pragma omp simd
+  std::int64_t separated = 0;
+#pragma omp simd reduction(| : separated)
   for (std::size_t q = 0; q < pairs; ++q) {
     const Index i = first[q], j = second[q];
     const Index xi = 3 * i, xj = 3 * j;  // 32-bit offsets, for the gathers
@@ -154,9 +156,12 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
     b.pair_ry[q] = dy;
     b.pair_rz[q] = dz;
     b.pair_dist2[q] = dist2;
-    b.pair_image_y[q] = std::abs(k) < 1e9 ? static_cast<int>(k) : 0;  // k is NaN only for a blown-up grain
-    b.pair_touching[q] = dist2 < reach * reach ? 1 : 0;
+    b.pair_image_y[q] = std::abs(k) < 1e9 ? k + 0.0 : 0.0;  // k is NaN only for a blown-up grain; + 0: no -0
+    const bool touching = dist2 < reach * reach;
+    b.pair_touching[q] = touching ? 1 : 0;
+    separated |= static_cast<std::int64_t>(!touching) & static_cast<std::int64_t>(radius[q] != 0.0);
   }
+  b.any_separated = separated != 0;
 }
 
 template <int Flags>

@@ -43,8 +43,14 @@ inline constexpr std::size_t kMaxFusedFields = 3;  // temperature fields of the 
 struct alignas(64) ContactBlock {
   // 1. geometry of every pair of the block, at its place q (gather_touching)
   Real pair_rx[kBlockArray]{}, pair_ry[kBlockArray]{}, pair_rz[kBlockArray]{}, pair_dist2[kBlockArray]{};
-  int pair_image_y[kBlockArray]{};
-  std::uint8_t pair_touching[kBlockArray]{};
+  // 64-bit, as the doubles, so that the kernel's loop is one pair per lane
+  // of a double vector (with narrower types, GCC widens it to 32 pairs and
+  // spills).
+  Real pair_image_y[kBlockArray]{};
+  std::int64_t pair_touching[kBlockArray]{};
+  // Some pair of the block separated this step (not touching, with a
+  // contact radius from the last step): its history must be reset.
+  bool any_separated = false;
   std::uint8_t touching[kBlockArray]{};  // places q of the touching pairs
   std::size_t count = 0;                 // touching pairs in the block
   // count rounded up to whole vectors of the widest kernel: the laws run on
@@ -114,13 +120,15 @@ ContactLawsKernel contact_laws_kernel(LawFlags flags);
 // instruction set like the laws: for every listed pair q of a block, the
 // nearest Lees-Edwards image of j seen from i (the arithmetic of
 // LeesEdwardsCell::nearest_image), its squared distance and whether the
-// grains touch, into b.pair_*; one pair per lane, the grains' numbers
-// gathered from the arrays.
+// grains touch, into b.pair_*, and whether one of them separated this step
+// (b.any_separated); one pair per lane, the grains' numbers gathered from
+// the arrays.
 struct PairGeometryInputs {
   const Real* position = nullptr;  // 3 per grain
   const Real* diameter = nullptr;
   const Index* first = nullptr;  // the pairs of the block (i < j)
   const Index* second = nullptr;
+  const Real* contact_radius = nullptr;  // the pairs' a of the last step (0: not touching then)
   Real length[3] = {1.0, 1.0, 1.0};
   Real inverse_length[3] = {1.0, 1.0, 1.0};  // 1 / length, as the cell keeps them
   Real shear_offset = 0.0;

@@ -128,12 +128,15 @@ namespace detail {
   PairGeometryInputs in = pass_inputs;
   in.first += begin;
   in.second += begin;
+  in.contact_radius += begin;
   const std::size_t pairs = end - begin;
   geometry(in, pairs, b);
-  const Real* radius = table.contact_radius.data() + begin;
-  for (std::size_t q = 0; q < pairs; ++q) {
-    // Rarely taken (a pair that separated this step): history is zero once reset.
-    if (static_cast<int>(b.pair_touching[q] == 0) & static_cast<int>(radius[q] != 0.0)) table.reset_history(begin + q);
+  // Rare (a pair that separated this step; its history is zero once reset):
+  // the kernel tells, so that no loop branches on every pair's touching.
+  if (b.any_separated) {
+    const Real* radius = table.contact_radius.data() + begin;
+    for (std::size_t q = 0; q < pairs; ++q)
+      if (b.pair_touching[q] == 0 && radius[q] != 0.0) table.reset_history(begin + q);
   }
   std::size_t m = 0;
   for (std::size_t q = 0; q < pairs; ++q) {
@@ -324,6 +327,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   geometry_in.diameter = p.diameter.data();
   geometry_in.first = table.first.data();
   geometry_in.second = table.second.data();
+  geometry_in.contact_radius = table.contact_radius.data();
   for (int axis = 0; axis < 3; ++axis) {
     geometry_in.length[axis] = cell.lengths()[axis];
     geometry_in.inverse_length[axis] = cell.inverse_lengths()[axis];
