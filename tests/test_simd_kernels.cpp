@@ -11,6 +11,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/forces/contact_laws.hpp"
+#include "granheat/forces/threaded_contact_pass.hpp"
 #include "thermal_support.hpp"
 
 namespace granheat {
@@ -87,6 +88,82 @@ TEST(SimdKernels, EveryKernelGivesTheGenericBits) {
     EXPECT_EQ(r.totals.virial_trace, ref.totals.virial_trace);
     EXPECT_EQ(r.totals.dissipated, ref.totals.dissipated);
     EXPECT_EQ(r.totals.contacts, ref.totals.contacts);
+  }
+}
+
+// The one-pair table of slot c of t.
+ContactTable single_pair(const ContactTable& t, std::size_t c) {
+  ContactTable one;
+  one.first = {t.first[c]};
+  one.second = {t.second[c]};
+  one.tangential_displacement = {t.tangential_displacement[c]};
+  one.rolling_angle = {t.rolling_angle[c]};
+  one.twist_angle = {t.twist_angle[c]};
+  one.contact_radius = {t.contact_radius[c]};
+  return one;
+}
+
+// Stage 1 packs the touching pairs of each block to the front (a SIMD
+// left-pack with AVX2) and the laws run on whole vectors: each listed pair
+// must still get exactly the law it gets when it is alone in the table,
+// whatever its place in a block and whether the pairs around it touch.
+// Three chunks (ThreadedContactPass), so that blocks end at places that are
+// not multiples of the vector width; the pairs that do not touch are given
+// a history, as if they had just separated, which the pass must reset.
+TEST(SimdKernels, EveryListedPairGetsTheLawItGetsAlone) {
+  KernelGuard guard;
+  const Packing& pk = sheared_packing();
+  const Config c = parse_config("", {"material.rolling=true", "material.twisting=true"}, "<simd test>");
+  Simulation sim(c, pk.particles, pk.cell);
+  sim.start_shear();
+  for (int s = 0; s < 20; ++s) sim.step();
+  ContactTable listed = sim.contacts();
+  const Particles& grains = sim.particles();
+  std::size_t separated = 0;
+  for (std::size_t q = 0; q < listed.size(); ++q) {
+    const auto i = static_cast<std::size_t>(listed.first[q]), j = static_cast<std::size_t>(listed.second[q]);
+    const Vec3 r = sim.cell().nearest_image(grains.position[i], grains.position[j]).branch;
+    if (r.norm() < 0.5 * (grains.diameter[i] + grains.diameter[j])) continue;
+    listed.tangential_displacement[q] = Vec3(1e-3, -2e-3, 5e-4) * grains.diameter[i];
+    listed.rolling_angle[q] = Vec3(0.1, 0.2, -0.3);
+    listed.twist_angle[q] = 0.05;
+    listed.contact_radius[q] = 0.01 * grains.diameter[i];
+    ++separated;
+  }
+  ASSERT_GT(separated, 20u);
+  ASSERT_GT(listed.size(), 3 * detail::kContactBlock);  // several blocks per chunk
+
+  for (const std::string& name : available_simd_kernels()) {
+    SCOPED_TRACE(name);
+    select_simd_kernel(name);
+    Particles all = grains;
+    ContactTable table = listed;
+    ThreadedContactPass pass;
+    ThreadedPassRequest request;
+    request.threads = 3;
+    const ContactPassTotals totals = pass.run(all, sim.cell(), table, sim.model(), sim.time_step(), request);
+    Index touching = 0;
+    std::vector<Vec3> force(grains.size(), Vec3::Zero()), torque(grains.size(), Vec3::Zero());
+    for (std::size_t q = 0; q < listed.size(); ++q) {
+      Particles alone = grains;
+      ContactTable one = single_pair(listed, q);
+      touching += compute_contact_forces(alone, sim.cell(), one, sim.model(), sim.time_step()).contacts;
+      ASSERT_EQ(table.tangential_displacement[q], one.tangential_displacement[0]) << "pair " << q;
+      ASSERT_EQ(table.rolling_angle[q], one.rolling_angle[0]) << "pair " << q;
+      ASSERT_EQ(table.twist_angle[q], one.twist_angle[0]) << "pair " << q;
+      ASSERT_EQ(table.contact_radius[q], one.contact_radius[0]) << "pair " << q;
+      for (const std::size_t g : {static_cast<std::size_t>(one.first[0]), static_cast<std::size_t>(one.second[0])}) {
+        force[g] += alone.force[g];
+        torque[g] += alone.torque[g];
+      }
+    }
+    EXPECT_EQ(totals.contacts, touching);
+    EXPECT_EQ(static_cast<std::size_t>(touching) + separated, listed.size());
+    for (std::size_t g = 0; g < grains.size(); ++g) {
+      // The same terms; the pass adds them in another order (per chunk).
+      EXPECT_LE((all.force[g] - force[g]).norm(), 1e-10 * (force[g].norm() + 1e-30)) << "grain " << g;
+      EXPECT_LE((all.torque[g] - torque[g]).norm(), 1e-10 * (torque[g].norm() + 1e-30)) << "grain " << g;
+    }
   }
 }
 

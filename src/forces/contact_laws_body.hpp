@@ -6,7 +6,11 @@
 // SimdKernels.ShareNoInlineCode test checks the object files).
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <utility>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "granheat/contact/conduction.hpp"
 #include "granheat/core/lane_vec3.hpp"
@@ -128,6 +132,94 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
   return (v + kShift) - kShift;
 }
 
+// The touching pairs' slots, grains and geometry (b.pair_touching) at
+// places k = 0, 1, ... in pair order, and their count. Plain copies: every
+// instruction set gives the same block.
+void pack_touching(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b) {
+  std::size_t m = 0, q = 0;
+#if defined(__AVX2__)
+  // Four pairs at a time: their touching flags as a 4-bit mask pick a
+  // permutation that moves the touching lanes to the front, stored at m
+  // (the lanes after them are overwritten by the next group, or lie past
+  // b.count). The index tables: for each mask, the 32-bit lanes to take.
+  struct LeftPack {
+    alignas(32) std::int32_t wide[16][8];    // 64-bit lanes (pairs of 32-bit ones)
+    alignas(32) std::int32_t narrow[16][8];  // 32-bit lanes (the first 4)
+  };
+  static constexpr LeftPack kPack = [] {
+    LeftPack t{};
+    for (int mask = 0; mask < 16; ++mask) {
+      int to = 0;
+      for (int lane = 0; lane < 4; ++lane) {
+        if ((mask >> lane & 1) == 0) continue;
+        t.wide[mask][2 * to] = 2 * lane;
+        t.wide[mask][2 * to + 1] = 2 * lane + 1;
+        t.narrow[mask][to] = lane;
+        ++to;
+      }
+    }
+    return t;
+  }();
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i lane_slot = _mm256_set_epi64x(3, 2, 1, 0);
+  for (; q + 4 <= pairs; q += 4) {
+    const __m256i touching = _mm256_load_si256(reinterpret_cast<const __m256i*>(b.pair_touching + q));
+    const int mask = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(touching, zero)));
+    const __m256i wide = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPack.wide[mask]));
+    const __m256i narrow = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPack.narrow[mask]));
+    auto pack_real = [&](const Real* from, Real* to) {
+      const __m256 v = _mm256_castpd_ps(_mm256_load_pd(from + q));
+      _mm256_storeu_pd(to + m, _mm256_castps_pd(_mm256_permutevar8x32_ps(v, wide)));
+    };
+    pack_real(b.pair_rx, b.rx);
+    pack_real(b.pair_ry, b.ry);
+    pack_real(b.pair_rz, b.rz);
+    pack_real(b.pair_dist2, b.dist2);
+    pack_real(b.pair_image_y, b.image_y);
+    const __m256i slot = _mm256_add_epi64(_mm256_set1_epi64x(static_cast<long long>(in.first_slot + q)), lane_slot);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.slot + m), _mm256_permutevar8x32_epi32(slot, wide));
+    auto pack_index = [&](const Index* from, Index* to) {
+      const __m256i v = _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(from + q)));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(to + m),
+                       _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, narrow)));
+    };
+    pack_index(in.first, b.i);
+    pack_index(in.second, b.j);
+    m += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+  }
+#endif
+  // Stores at m whether or not the pair touches (a branch would be
+  // unpredictable); the next pair overwrites a pair that does not.
+  for (; q < pairs; ++q) {
+    b.slot[m] = in.first_slot + q;
+    b.i[m] = in.first[q];
+    b.j[m] = in.second[q];
+    b.rx[m] = b.pair_rx[q];
+    b.ry[m] = b.pair_ry[q];
+    b.rz[m] = b.pair_rz[q];
+    b.dist2[m] = b.pair_dist2[q];
+    b.image_y[m] = b.pair_image_y[q];
+    m += static_cast<std::size_t>(b.pair_touching[q]);
+  }
+  b.count = m;
+  // The laws run on whole vectors: the lanes up to the next multiple of the
+  // widest one repeat the last touching pair (gather_motion fills them
+  // too), so that they compute that pair's finite numbers, which nothing
+  // reads.
+  const std::size_t lanes = (m + kWidestVector - 1) / kWidestVector * kWidestVector;
+  for (std::size_t k = m; k < lanes; ++k) {
+    b.slot[k] = b.slot[m - 1];
+    b.i[k] = b.i[m - 1];
+    b.j[k] = b.j[m - 1];
+    b.rx[k] = b.rx[m - 1];
+    b.ry[k] = b.ry[m - 1];
+    b.rz[k] = b.rz[m - 1];
+    b.dist2[k] = b.dist2[m - 1];
+    b.image_y[k] = b.image_y[m - 1];
+  }
+  b.lanes = lanes;
+}
+
 void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b) {
   const Real* x = in.position;
   const Real* diameter = in.diameter;
@@ -162,6 +254,7 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
     separated |= static_cast<std::int64_t>(!touching) & static_cast<std::int64_t>(radius[q] != 0.0);
   }
   b.any_separated = separated != 0;
+  pack_touching(in, pairs, b);
 }
 
 template <int Flags>

@@ -41,55 +41,59 @@ inline constexpr std::size_t kMaxFusedFields = 3;  // temperature fields of the 
 // The touching pairs of one block of the pair list, as plain arrays
 // (aligned, so that the vector loops split the same way at every call).
 struct alignas(64) ContactBlock {
-  // 1. geometry of every pair of the block, at its place q (gather_touching)
-  Real pair_rx[kBlockArray]{}, pair_ry[kBlockArray]{}, pair_rz[kBlockArray]{}, pair_dist2[kBlockArray]{};
+  // 1. geometry of every pair of the block, at its place q (PairGeometryKernel)
+  Real pair_rx[kBlockArray], pair_ry[kBlockArray], pair_rz[kBlockArray], pair_dist2[kBlockArray];
   // 64-bit, as the doubles, so that the kernel's loop is one pair per lane
   // of a double vector (with narrower types, GCC widens it to 32 pairs and
   // spills).
-  Real pair_image_y[kBlockArray]{};
-  std::int64_t pair_touching[kBlockArray]{};
+  Real pair_image_y[kBlockArray];
+  std::int64_t pair_touching[kBlockArray];
+  // Below: the touching pairs k < count, in pair order. The kernel copies
+  // their slots, grains and geometry here (a SIMD left-pack with AVX2).
+  std::size_t slot[kBlockArray];
+  Index i[kBlockArray], j[kBlockArray];
+  Real image_y[kBlockArray];
+  Real rx[kBlockArray], ry[kBlockArray], rz[kBlockArray], dist2[kBlockArray];
+  // 2. the grains, their motion and the pair's history (gather_motion; the
+  // laws write the updated history over it)
+  Real di[kBlockArray], dj[kBlockArray], mi[kBlockArray], mj[kBlockArray];
+  Real dvx[kBlockArray], dvy[kBlockArray], dvz[kBlockArray];  // v_j - v_i
+  Real wix[kBlockArray], wiy[kBlockArray], wiz[kBlockArray];
+  Real wjx[kBlockArray], wjy[kBlockArray], wjz[kBlockArray];
+  Real tx[kBlockArray], ty[kBlockArray], tz[kBlockArray];  // tangential displacement
+  Real rox[kBlockArray], roy[kBlockArray], roz[kBlockArray], twist[kBlockArray];
+  Real a_prev[kBlockArray], ks_i[kBlockArray], ks_j[kBlockArray];
+  // 3. results (contact laws)
+  Real nx[kBlockArray], ny[kBlockArray], nz[kBlockArray];
+  Real dist[kBlockArray], overlap[kBlockArray], a[kBlockArray], fn[kBlockArray];
+  Real fx[kBlockArray], fy[kBlockArray], fz[kBlockArray];     // force on j
+  Real ftx[kBlockArray], fty[kBlockArray], ftz[kBlockArray];  // its tangential part
+  Real tix[kBlockArray], tiy[kBlockArray], tiz[kBlockArray];  // torque on i
+  Real tjx[kBlockArray], tjy[kBlockArray], tjz[kBlockArray];  // torque on j
+  Real dissipated[kBlockArray], conductance[kBlockArray], elastic[kBlockArray];
+
+  // (The scalars after the arrays, so that the arrays of doubles start on
+  // cache lines: the vector loops then split the same way, checked below.)
   // Some pair of the block separated this step (not touching, with a
   // contact radius from the last step): its history must be reset.
   bool any_separated = false;
-  std::uint8_t touching[kBlockArray]{};  // places q of the touching pairs
-  std::size_t count = 0;                 // touching pairs in the block
+  std::size_t count = 0;  // touching pairs in the block
   // count rounded up to whole vectors of the widest kernel: the laws run on
-  // all of them (the extra lanes hold an earlier pair's data, or the
-  // placeholder of the constructor, and nothing reads their results), so that no pair goes through a scalar
+  // all of them (the extra lanes repeat the block's last touching pair, and
+  // nothing reads their results), so that no pair goes through a scalar
   // remainder loop.
   std::size_t lanes = 0;
-  // Below: the touching pairs k < count.
-  std::size_t slot[kBlockArray]{};
-  Index i[kBlockArray]{}, j[kBlockArray]{};
-  Real image_y[kBlockArray]{};
-  Real rx[kBlockArray]{}, ry[kBlockArray]{}, rz[kBlockArray]{}, dist2[kBlockArray]{};
-  Real di[kBlockArray]{}, dj[kBlockArray]{}, mi[kBlockArray]{}, mj[kBlockArray]{};
-  // 2. geometry, motion and history (gather_motion; the laws write the updated history over it)
-  Real dvx[kBlockArray]{}, dvy[kBlockArray]{}, dvz[kBlockArray]{};  // v_j - v_i
-  Real wix[kBlockArray]{}, wiy[kBlockArray]{}, wiz[kBlockArray]{};
-  Real wjx[kBlockArray]{}, wjy[kBlockArray]{}, wjz[kBlockArray]{};
-  Real tx[kBlockArray]{}, ty[kBlockArray]{}, tz[kBlockArray]{};  // tangential displacement
-  Real rox[kBlockArray]{}, roy[kBlockArray]{}, roz[kBlockArray]{}, twist[kBlockArray]{};
-  Real a_prev[kBlockArray]{}, ks_i[kBlockArray]{}, ks_j[kBlockArray]{};
-  // 3. results (contact laws)
-  Real nx[kBlockArray]{}, ny[kBlockArray]{}, nz[kBlockArray]{};
-  Real dist[kBlockArray]{}, overlap[kBlockArray]{}, a[kBlockArray]{}, fn[kBlockArray]{};
-  Real fx[kBlockArray]{}, fy[kBlockArray]{}, fz[kBlockArray]{};     // force on j
-  Real ftx[kBlockArray]{}, fty[kBlockArray]{}, ftz[kBlockArray]{};  // its tangential part
-  Real tix[kBlockArray]{}, tiy[kBlockArray]{}, tiz[kBlockArray]{};  // torque on i
-  Real tjx[kBlockArray]{}, tjy[kBlockArray]{}, tjz[kBlockArray]{};  // torque on j
-  Real dissipated[kBlockArray]{}, conductance[kBlockArray]{}, elastic[kBlockArray]{};
 
-  // Every lane a harmless contact (grains of diameter 3 at distance 1, at
-  // rest), so that the extra lanes of the first block compute finite numbers.
+  // The arrays are not zeroed (a block is made per pass): the kernels read
+  // only what the stages before them wrote, up to b.lanes, except ks_i and
+  // ks_j with one conductivity (the laws compute both cases, then select).
   ContactBlock() {
-    for (std::size_t k = 0; k < kContactBlock; ++k) {
-      rx[k] = dist2[k] = 1.0;
-      di[k] = dj[k] = 3.0;
-      mi[k] = mj[k] = ks_i[k] = ks_j[k] = 1.0;
-    }
+    for (std::size_t k = 0; k < kBlockArray; ++k) ks_i[k] = ks_j[k] = 1.0;
   }
 };
+static_assert(offsetof(ContactBlock, pair_touching) % 64 == 0 && offsetof(ContactBlock, rx) % 64 == 0 &&
+              offsetof(ContactBlock, di) % 64 == 0 && offsetof(ContactBlock, nx) % 64 == 0 &&
+              offsetof(ContactBlock, elastic) % 64 == 0 && kBlockArray * sizeof(Real) % 64 == 0);
 
 // What the laws need besides the model and the block (plain numbers, so
 // that the instruction-set kernels share no inline code with the rest).
@@ -122,13 +126,15 @@ ContactLawsKernel contact_laws_kernel(LawFlags flags);
 // LeesEdwardsCell::nearest_image), its squared distance and whether the
 // grains touch, into b.pair_*, and whether one of them separated this step
 // (b.any_separated); one pair per lane, the grains' numbers gathered from
-// the arrays.
+// the arrays. Then the touching pairs' slots, grains and geometry at places
+// k < b.count (b.slot, b.i, b.j, b.rx, ...).
 struct PairGeometryInputs {
   const Real* position = nullptr;  // 3 per grain
   const Real* diameter = nullptr;
   const Index* first = nullptr;  // the pairs of the block (i < j)
   const Index* second = nullptr;
   const Real* contact_radius = nullptr;  // the pairs' a of the last step (0: not touching then)
+  std::size_t first_slot = 0;            // the table slot of the block's first pair
   Real length[3] = {1.0, 1.0, 1.0};
   Real inverse_length[3] = {1.0, 1.0, 1.0};  // 1 / length, as the cell keeps them
   Real shear_offset = 0.0;

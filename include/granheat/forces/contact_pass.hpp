@@ -106,9 +106,9 @@ namespace detail {
 // forces/contact_laws.hpp), so that the core overlaps many independent pairs
 // instead of waiting on one pair's chain of square roots and divisions:
 //   1. gather_touching, every listed pair: nearest image and distance, then
-//      the places of the touching pairs, without a branch on whether a pair
-//      touches (unpredictable);
-//   2. gather_motion, touching pairs: geometry, the grains' sizes, masses and
+//      the touching pairs' slots, grains and geometry packed to the front,
+//      without a branch on whether a pair touches (unpredictable);
+//   2. gather_motion, touching pairs: the grains' sizes, masses and
 //      velocities and the pair's history, copied into the block;
 //   3. the contact laws (contact/*.hpp), one pair per SIMD lane, compiled per
 //      instruction set (src/forces/contact_laws_body.hpp);
@@ -117,11 +117,9 @@ namespace detail {
 // The result does not depend on the block size or the instruction set.
 
 // Stage 1 over pairs [begin, end) (at most kContactBlock): the geometry of
-// every pair at its place in the block (the instruction-set kernel,
-// PairGeometryKernel in forces/contact_laws.hpp), then the touching ones' places in
-// b.touching (the compaction is a separate tiny loop: with it in the same
-// loop, every store would wait for the previous pair's distance test). The
-// history of a pair that has separated is reset.
+// every pair at its place in the block and the touching ones' at places
+// k < b.count (the instruction-set kernel, PairGeometryKernel in
+// forces/contact_laws.hpp). The history of a pair that has separated is reset.
 [[gnu::noinline]] inline void gather_touching(const PairGeometryInputs& pass_inputs, ContactTable& table,
                                               std::size_t begin, std::size_t end, PairGeometryKernel geometry,
                                               ContactBlock& b) {
@@ -129,6 +127,7 @@ namespace detail {
   in.first += begin;
   in.second += begin;
   in.contact_radius += begin;
+  in.first_slot = begin;
   const std::size_t pairs = end - begin;
   geometry(in, pairs, b);
   // Rare (a pair that separated this step; its history is zero once reset):
@@ -138,37 +137,21 @@ namespace detail {
     for (std::size_t q = 0; q < pairs; ++q)
       if (b.pair_touching[q] == 0 && radius[q] != 0.0) table.reset_history(begin + q);
   }
-  std::size_t m = 0;
-  for (std::size_t q = 0; q < pairs; ++q) {
-    b.touching[m] = static_cast<std::uint8_t>(q);
-    m += b.pair_touching[q];
-  }
-  b.count = m;
-  b.lanes = (m + kWidestVector - 1) / kWidestVector * kWidestVector;
 }
 
-// Stage 2: what the laws read from the pair, the grains and the table.
+// Stage 2: what the laws read from the grains and the table, for the
+// touching pairs that stage 1 placed.
 // GrainConductivities: the grains' ks too (conductances with ks that differ
 // between grains; with one ks the laws use LawInputs::uniform_conductivity).
 template <bool Rolling, bool Twisting, bool GrainConductivities>
-[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, std::size_t begin,
-                                     ContactBlock& b) {
+[[gnu::noinline]] void gather_motion(const Particles& p, const ContactTable& table, ContactBlock& b) {
   const Vec3* v = p.velocity.data();
   const Vec3* w = p.angular_velocity.data();
   const Real* diameter = p.diameter.data();
   const Real* mass = p.mass.data();
-  for (std::size_t k = 0; k < b.count; ++k) {
-    const std::size_t q = b.touching[k];
-    const std::size_t c = begin + q;
-    const Index i = table.first[c], j = table.second[c];
-    b.slot[k] = c;
-    b.i[k] = i;
-    b.j[k] = j;
-    b.rx[k] = b.pair_rx[q];
-    b.ry[k] = b.pair_ry[q];
-    b.rz[k] = b.pair_rz[q];
-    b.dist2[k] = b.pair_dist2[q];
-    b.image_y[k] = b.pair_image_y[q];
+  for (std::size_t k = 0; k < b.lanes; ++k) {  // (the lanes after b.count repeat a pair)
+    const std::size_t c = b.slot[k];
+    const Index i = b.i[k], j = b.j[k];
     b.di[k] = diameter[i];
     b.dj[k] = diameter[j];
     b.mi[k] = mass[i];
@@ -348,9 +331,9 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
                                       std::min(end, block + 2 * kContactBlock));
     gather_touching(geometry_in, table, block, std::min(end, block + kContactBlock), geometry, b);
     if (kConductance && in.uniform_conductivity < 0.0)
-      gather_motion<Rolling, Twisting, true>(p, table, block, b);
+      gather_motion<Rolling, Twisting, true>(p, table, b);
     else
-      gather_motion<Rolling, Twisting, false>(p, table, block, b);
+      gather_motion<Rolling, Twisting, false>(p, table, b);
     laws(model, in, b);
     totals.contacts += static_cast<Index>(b.count);
     // Stage 4, in pair order.
