@@ -251,14 +251,11 @@ bool NeighborList::needs_rebuild(const Particles& p, const LeesEdwardsCell& cell
   // A local copy, so that its members stay in registers and the loop vectorizes.
   const DisplacementSinceBuild displacement = displacement_since_build(cell, total_shear);
   const Real* x = p.position.data()->data();
-  Real max2 = 0.0;
   const std::size_t n = p.size();
-  if (threads > 1) {
-#pragma omp parallel for schedule(static) reduction(max : max2) num_threads(threads)
-    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement.squared(i, x + 3 * i));
-  } else {
-    for (std::size_t i = 0; i < n; ++i) max2 = std::max(max2, displacement.squared(i, x + 3 * i));
-  }
+  const Real max2 = parallel_reduce_blocks(
+      n, threads, n > 0 ? n : 1, Real(0.0),
+      [&](std::size_t begin, std::size_t end, Real& m) { m = displacement.largest_squared(x, begin, end, m); },
+      [](Real& total, Real partial) { total = std::max(total, partial); });
   return exceeds_skin(max2, cell, total_shear, growth);
 }
 

@@ -109,6 +109,9 @@ inline void dilate(Particles& p, LeesEdwardsCell& cell, const Vec3& new_lengths,
 // For kick_dilate_drift without the displacement check.
 struct NoDisplacement {
   [[nodiscard]] static Real squared(std::size_t /*i*/, const Real* /*x*/) { return 0.0; }
+  [[nodiscard]] static Real largest_squared(const Real* /*x*/, std::size_t /*begin*/, std::size_t /*end*/, Real m) {
+    return m;
+  }
 };
 
 // The first half of a step in one pass over the grains: half_kick, then
@@ -117,6 +120,7 @@ struct NoDisplacement {
 // loop over a block in L1. The forces and torques, used, are left zero for
 // the contact pass to accumulate (ThreadedPassRequest::forces_zeroed).
 // Returns the largest displacement.squared(i, x_i) after the drift
+// (displacement.largest_squared)
 // (NeighborList::displacement_since_build: the list check, without a pass
 // of its own).
 template <class Displacement>
@@ -141,9 +145,7 @@ Real kick_dilate_drift(Particles& p, const Dilation& dilation, const LeesEdwards
         }
         for (std::size_t c = 3 * begin; c < 3 * end; ++c) x[c] += dt * v[c];
         detail::wrap_range(p, cell, begin, end);
-        Real m = max2;
-        for (std::size_t i = begin; i < end; ++i) m = std::max(m, displacement.squared(i, x + 3 * i));
-        max2 = m;
+        max2 = displacement.largest_squared(x, begin, end, max2);
       },
       [](Real& total, Real partial) { total = std::max(total, partial); });
 }
