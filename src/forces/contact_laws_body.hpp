@@ -148,10 +148,10 @@ void pack_touching(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
   };
   static constexpr LeftPack kPack = [] {
     LeftPack t{};
-    for (int mask = 0; mask < 16; ++mask) {
-      int to = 0;
-      for (int lane = 0; lane < 4; ++lane) {
-        if ((mask >> lane & 1) == 0) continue;
+    for (std::size_t mask = 0; mask < 16; ++mask) {
+      std::size_t to = 0;
+      for (std::int32_t lane = 0; lane < 4; ++lane) {
+        if ((mask >> lane & 1U) == 0) continue;
         t.wide[mask][2 * to] = 2 * lane;
         t.wide[mask][2 * to + 1] = 2 * lane + 1;
         t.narrow[mask][to] = lane;
@@ -176,7 +176,8 @@ void pack_touching(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
     pack_real(b.pair_rz, b.rz);
     pack_real(b.pair_dist2, b.dist2);
     pack_real(b.pair_image_y, b.image_y);
-    const __m256i slot = _mm256_add_epi64(_mm256_set1_epi64x(static_cast<long long>(in.first_slot + q)), lane_slot);
+    const __m256i slot = _mm256_add_epi64(
+        _mm256_set1_epi64x(static_cast<long long>(in.first_slot) + static_cast<long long>(q)), lane_slot);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.slot + m), _mm256_permutevar8x32_epi32(slot, wide));
     auto pack_index = [&](const Index* from, Index* to) {
       const __m256i v = _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(from + q)));

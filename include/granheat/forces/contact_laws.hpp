@@ -87,6 +87,7 @@ struct alignas(64) ContactBlock {
   // The arrays are not zeroed (a block is made per pass): the kernels read
   // only what the stages before them wrote, up to b.lanes, except ks_i and
   // ks_j with one conductivity (the laws compute both cases, then select).
+  // cppcheck-suppress uninitMemberVar ; deliberate, as said above
   ContactBlock() {
     for (std::size_t k = 0; k < kBlockArray; ++k) ks_i[k] = ks_j[k] = 1.0;
   }
