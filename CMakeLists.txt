@@ -80,9 +80,10 @@ set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/thermal/explicit_integrator.cpp
   APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
 # clang reports an `omp simd` loop it did not vectorize as a warning (an
 # error with GRANHEAT_WERROR); at -O1 with the sanitizers it never does
-# (the contact laws, the fused thermal step).
+# (the contact laws, the fused thermal step, the list's displacement check).
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512 thermal/explicit_integrator)
+  foreach(kernel forces/contact_laws_generic forces/contact_laws_avx2 forces/contact_laws_avx512 thermal/explicit_integrator
+          neighbor/neighbor_list)
     set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-pass-failed)
   endforeach()
 endif()

@@ -17,7 +17,6 @@
 // boundary (so shifted columns need no special case in the criterion).
 // The cell search across the y boundary visits the x columns under the shifted
 // image (up to four), for any offset in [0, Lx).
-#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -44,29 +43,7 @@ class DisplacementSinceBuild {
   }
   // The largest of m and squared(i, x + 3 i) for grains [begin, end): the
   // same arithmetic in plain components, so that the loop vectorizes.
-  [[nodiscard]] Real largest_squared(const Real* x, std::size_t begin, std::size_t end, Real m) const {
-    const Real lx = cell_.lengths().x(), ly = cell_.lengths().y(), lz = cell_.lengths().z();
-    const Real inv_lx = cell_.inverse_lengths().x(), inv_ly = cell_.inverse_lengths().y();
-    const Real inv_lz = cell_.inverse_lengths().z(), offset = cell_.shear_offset();
-    const Real* x0 = x0_;
-    const Real shear = shear_, inv_h = inverse_height_at_build_;
-    const Real ex = strain_x_, ey = strain_y_, ez = strain_z_;
-#pragma omp simd reduction(max : m)
-    for (std::size_t i = begin; i < end; ++i) {
-      const Real ax = x0[3 * i], ay = x0[3 * i + 1], az = x0[3 * i + 2];
-      Real dx = x[3 * i] - ax, dy = x[3 * i + 1] - ay, dz = x[3 * i + 2] - az;
-      const Real k = -LeesEdwardsCell::nearest_integer(dy * inv_ly);
-      dy += k * ly;
-      dx += k * offset;
-      dx -= lx * LeesEdwardsCell::nearest_integer(dx * inv_lx);
-      dz -= lz * LeesEdwardsCell::nearest_integer(dz * inv_lz);
-      dx -= shear * (ay * inv_h - 0.5) + ex * ax;
-      dy -= ey * ay;
-      dz -= ez * az;
-      m = std::max(m, dx * dx + dy * dy + dz * dz);
-    }
-    return m;
-  }
+  [[nodiscard]] Real largest_squared(const Real* x, std::size_t begin, std::size_t end, Real m) const;
 
  private:
   friend class NeighborList;
