@@ -108,7 +108,6 @@ inline void dilate(Particles& p, LeesEdwardsCell& cell, const Vec3& new_lengths,
 
 // For kick_dilate_drift without the displacement check.
 struct NoDisplacement {
-  [[nodiscard]] static Real squared(std::size_t /*i*/, const Real* /*x*/) { return 0.0; }
   [[nodiscard]] static Real largest_squared(const Real* /*x*/, std::size_t /*begin*/, std::size_t /*end*/, Real m) {
     return m;
   }
@@ -119,8 +118,7 @@ struct NoDisplacement {
 // those three calls in turn, block by block so that each part is a plain
 // loop over a block in L1. The forces and torques, used, are left zero for
 // the contact pass to accumulate (ThreadedPassRequest::forces_zeroed).
-// Returns the largest displacement.squared(i, x_i) after the drift
-// (displacement.largest_squared)
+// Returns displacement.largest_squared over the grains after the drift
 // (NeighborList::displacement_since_build: the list check, without a pass
 // of its own).
 template <class Displacement>

@@ -42,7 +42,9 @@ class DisplacementSinceBuild {
     return d.x() * d.x() + d.y() * d.y() + d.z() * d.z();
   }
   // The largest of m and squared(i, x + 3 i) for grains [begin, end): the
-  // same arithmetic in plain components, so that the loop vectorizes.
+  // same arithmetic in plain components, so that the loop vectorizes (what
+  // the step uses; squared() is its readable definition, and the test's
+  // reference).
   [[nodiscard]] Real largest_squared(const Real* x, std::size_t begin, std::size_t end, Real m) const;
 
  private:
