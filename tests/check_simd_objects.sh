@@ -1,7 +1,7 @@
 #!/bin/sh
 # SimdKernels.ShareNoInlineCode: the object files of the AVX2 / AVX-512
 # contact-law kernels must define nothing but their own kernel table, their
-# pair-geometry kernel and local (internal) symbols. A weak definition there (an inline function of a
+# pair-geometry and conduction kernels and local (internal) symbols. A weak definition there (an inline function of a
 # header, not inlined) could be the copy the linker keeps for the whole
 # program, and the generic code would then run AVX instructions on a CPU
 # without them.
@@ -16,7 +16,7 @@ for obj in "$@"; do
   checked=$((checked + 1))
   # (typeinfo objects, which UBSan's function check emits, are data: the same
   # bytes whatever the instruction set.)
-  bad=$(nm -C --defined-only "$obj" | awk '$2 !~ /^[trdbn]$/' | grep -v 'granheat::detail::simd_avx[0-9]*::\(kernel_table\|pair_geometry_kernel\)()$' |
+  bad=$(nm -C --defined-only "$obj" | awk '$2 !~ /^[trdbn]$/' | grep -v 'granheat::detail::simd_avx[0-9]*::\(kernel_table()\|pair_geometry_kernel()\|conduction_kernel(unsigned long, bool)\)$' |
     grep -v ' typeinfo \(name \)\{0,1\}for ')
   if [ -n "$bad" ]; then
     echo "$obj defines shared symbols:" >&2

@@ -6,33 +6,44 @@
 # vectorized the `omp simd` loop. A loop left scalar gives the same bits and
 # passes every other test; on an AVX2-only CPU it made the laws half of the
 # step (GCC's default -ftrapping-math kept them scalar, CMakeLists.txt).
+# Likewise every instantiation of the conduction kernel (stage 3b) has a
+# packed multiply (mulpd / vmulpd on vectors of the same widths).
 # usage: check_simd_vectorized.sh OBJECT...
 status=0
 checked=0
 for obj in "$@"; do
   case $obj in
-    *contact_laws_generic*) packed='sqrtpd[[:space:]].*%xmm' ;;
-    *contact_laws_avx2*) packed='vsqrtpd[[:space:]].*%ymm' ;;
-    *contact_laws_avx512*) packed='vsqrtpd[[:space:]].*%[yz]mm' ;;
+    *contact_laws_generic*) packed='sqrtpd[[:space:]].*%xmm' multiply='mulpd[[:space:]].*%xmm' ;;
+    *contact_laws_avx2*) packed='vsqrtpd[[:space:]].*%ymm' multiply='vmulpd[[:space:]].*%ymm' ;;
+    *contact_laws_avx512*) packed='vsqrtpd[[:space:]].*%[yz]mm' multiply='vmulpd[[:space:]].*%[yz]mm' ;;
     *) continue ;;
   esac
   checked=$((checked + 1))
   # Per function of the object: its name, then 1 when a packed square root is in it.
-  report=$(objdump -d -C --no-show-raw-insn "$obj" | awk -v packed="$packed" '
-    /^[0-9a-f]+ <.*>:$/ { if (name != "") print found, name; name = $0; found = 0; next }
-    $0 ~ packed { found = 1 }
-    END { if (name != "") print found, name }' | grep 'contact_laws<')
-  functions=$(printf '%s\n' "$report" | grep -c 'contact_laws<')
-  scalar=$(printf '%s\n' "$report" | grep '^0 ')
-  if [ "$functions" -ne 16 ]; then
-    echo "$obj: $functions contact_laws instantiations, expected 16" >&2
-    status=1
-  fi
-  if [ -n "$scalar" ]; then
-    echo "$obj: contact laws without a packed square root (not vectorized):" >&2
-    printf '%s\n' "$scalar" >&2
-    status=1
-  fi
+  # kernel_report PATTERN FUNCTION: per instantiation of FUNCTION, 1 when PATTERN is in it, then its name.
+  kernel_report() {
+    objdump -d -C --no-show-raw-insn "$obj" | awk -v packed="$1" '
+      /^[0-9a-f]+ <.*>:$/ { if (name != "") print found, name; name = $0; found = 0; next }
+      $0 ~ packed { found = 1 }
+      END { if (name != "") print found, name }' | grep "$2<"
+  }
+  # expect_vectorized PATTERN FUNCTION COUNT WHAT
+  expect_vectorized() {
+    report=$(kernel_report "$1" "$2")
+    functions=$(printf '%s\n' "$report" | grep -c "$2<")
+    scalar=$(printf '%s\n' "$report" | grep '^0 ')
+    if [ "$functions" -ne "$3" ]; then
+      echo "$obj: $functions $2 instantiations, expected $3" >&2
+      status=1
+    fi
+    if [ -n "$scalar" ]; then
+      echo "$obj: $2 without a packed $4 (not vectorized):" >&2
+      printf '%s\n' "$scalar" >&2
+      status=1
+    fi
+  }
+  expect_vectorized "$packed" contact_laws 8 'square root'
+  expect_vectorized "$multiply" conduction 8 multiply
 done
 if [ "$checked" -eq 0 ]; then
   echo "no contact_laws_* kernel object among the arguments" >&2

@@ -91,6 +91,53 @@ TEST(SimdKernels, EveryKernelGivesTheGenericBits) {
   }
 }
 
+// The fused conduction (stage 3b, ConductionKernel, then stage 4): every
+// kernel gives the generic kernel's HeatSums bit for bit, for 1 to 3
+// fields, with one conductivity and with per-grain ones; on 2 threads, so
+// that the reduction of the threads' sums runs too.
+TEST(SimdKernels, FusedConductionGivesTheGenericBits) {
+  KernelGuard guard;
+  const Packing& pk = sheared_packing();
+  const Config c = parse_config("", {"thermal.enabled=true", "thermal.measure_tensor=true"}, "<simd test>");
+  Simulation sim(c, pk.particles, pk.cell);
+  sim.start_shear();
+  for (int s = 0; s < 30; ++s) sim.step();  // theta no longer the initial field
+  const ThermalState& th = sim.thermal();
+  ASSERT_EQ(th.fields(), 3U);
+  Particles mixed = sim.particles();
+  for (std::size_t i = 0; i < mixed.size(); i += 3) mixed.conductivity[i] *= 2.5;  // a third of the grains
+  for (const bool uniform : {true, false}) {
+    for (const std::size_t fields : {1U, 2U, 3U}) {
+      SCOPED_TRACE(std::string(uniform ? "one ks, " : "per-grain ks, ") + std::to_string(fields) + " fields");
+      auto sums_with = [&](const std::string& kernel) {
+        select_simd_kernel(kernel);
+        Particles p = uniform ? sim.particles() : mixed;
+        ContactTable table = sim.contacts();
+        ThreadedContactPass pass;
+        ThreadedPassRequest request;
+        request.threads = 2;
+        request.conduction = {th.theta.data(), th.gradient.data(), fields, th.grains};
+        std::vector<Real> heat_sums;
+        request.heat_sums = &heat_sums;
+        pass.run(p, sim.cell(), table, sim.model(), sim.time_step(), request);
+        return heat_sums;
+      };
+      const std::vector<Real> ref = sums_with("generic");
+      ASSERT_EQ(ref.size(), heat_sums_stride(fields) * th.grains);
+      // Not all zero: the flows and the conductance sums are there.
+      std::size_t flows = 0, sums = 0;
+      for (std::size_t k = 0; k < ref.size(); ++k)
+        (k % heat_sums_stride(fields) == fields ? sums : flows) += ref[k] != 0.0 ? 1 : 0;
+      ASSERT_GT(flows, th.grains / 2);
+      ASSERT_GT(sums, th.grains / 2);
+      for (const std::string& name : available_simd_kernels()) {
+        SCOPED_TRACE(name);
+        EXPECT_EQ(sums_with(name), ref);
+      }
+    }
+  }
+}
+
 // The one-pair table of slot c of t.
 ContactTable single_pair(const ContactTable& t, std::size_t c) {
   ContactTable one;

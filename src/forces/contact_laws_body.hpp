@@ -26,10 +26,10 @@ namespace {
   z[k] = v.z;
 }
 
-template <bool Rolling, bool Twisting, bool Conductance, bool Energy, bool TangentialDamping>
+template <bool Rolling, bool Twisting, bool Energy, bool TangentialDamping>
 [[gnu::always_inline]] inline void contact_laws_loop(const ContactModel& model, const LawInputs& in, ContactBlock& b) {
   const std::size_t count = b.lanes;  // a multiple of the vector width
-  const Real dt = in.dt, image_velocity = in.image_velocity, uniform_ks = in.uniform_conductivity;
+  const Real dt = in.dt, image_velocity = in.image_velocity;
   const Real ex = in.strain_rate[0], ey = in.strain_rate[1], ez = in.strain_rate[2];
 #pragma omp simd
   for (std::size_t k = 0; k < count; ++k) {
@@ -102,27 +102,19 @@ template <bool Rolling, bool Twisting, bool Conductance, bool Energy, bool Tange
     store(b.tix, b.tiy, b.tiz, k, torque_i);
     store(b.tjx, b.tjy, b.tjz, k, torque_j);
     b.dissipated[k] = dissipated;
-    if constexpr (Conductance) {  // eq. 4
-      // Both cases on every lane, then a select (ks_i, ks_j are loaded
-      // unconditionally: a load on one branch only kept the loop scalar);
-      // with uniform ks they are stale, and conductance(a, ks, ks) = 2 a ks.
-      const Real ks_i = b.ks_i[k], ks_j = b.ks_j[k];
-      const Real uniform = 2.0 * a * uniform_ks, mixed = contact::conductance(a, ks_i, ks_j);
-      b.conductance[k] = uniform_ks >= 0.0 ? uniform : mixed;
-    }
     if constexpr (Energy) b.elastic[k] = elastic;
   }
 }
 
 // One loop or the other: with the tangential damping off (the default), the
 // loop computes neither its square root nor its dissipation.
-template <bool Rolling, bool Twisting, bool Conductance, bool Energy>
+template <bool Rolling, bool Twisting, bool Energy>
 void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBlock& b) {
   const ContactModel model = model_in;  // a local copy: the stores into b cannot alias it
   if (model.tangential.damping_ratio > 0.0)
-    contact_laws_loop<Rolling, Twisting, Conductance, Energy, true>(model, in, b);
+    contact_laws_loop<Rolling, Twisting, Energy, true>(model, in, b);
   else
-    contact_laws_loop<Rolling, Twisting, Conductance, Energy, false>(model, in, b);
+    contact_laws_loop<Rolling, Twisting, Energy, false>(model, in, b);
 }
 
 // LeesEdwardsCell::nearest_integer (a copy: nothing out of line is shared
@@ -258,9 +250,39 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
   pack_touching(in, pairs, b);
 }
 
+// Stage 3b (ConductionKernel): with one conductivity, H_c = 2 a ks without
+// reading the grains' ks (a template parameter: the select between both
+// formulas on every lane cost 1 % of a step).
+template <std::size_t Fields, bool Uniform>
+void conduction(const ConductionInputs& in, ContactBlock& b) {
+  constexpr std::size_t kRow = Fields + 1;
+  std::array<const Real*, Fields> theta{};
+  std::array<Real, Fields> gx{}, gy{}, gz{};
+  for (std::size_t f = 0; f < Fields; ++f) {
+    theta[f] = in.theta + f * in.grains;
+    gx[f] = in.gradient[f][0];
+    gy[f] = in.gradient[f][1];
+    gz[f] = in.gradient[f][2];
+  }
+  const Real ks = in.uniform_conductivity;
+  const std::size_t count = b.lanes;  // (the lanes after b.count repeat a pair)
+  Real* row = b.heat_flow;
+#pragma omp simd
+  for (std::size_t k = 0; k < count; ++k) {
+    const Real h = Uniform ? 2.0 * b.a[k] * ks : contact::conductance(b.a[k], b.ks_i[k], b.ks_j[k]);  // eq. 4
+    b.conductance[k] = h;
+    if constexpr (Fields > 0) {
+      const Index i = b.i[k], j = b.j[k];
+      for (std::size_t f = 0; f < Fields; ++f)
+        row[k * kRow + f] = h * ((gx[f] * b.rx[k] + gy[f] * b.ry[k] + gz[f] * b.rz[k]) + theta[f][j] - theta[f][i]);
+      row[k * kRow + Fields] = h;
+    }
+  }
+}
+
 template <int Flags>
 constexpr ContactLawsKernel kernel_for() {
-  return &contact_laws<(Flags & 1) != 0, (Flags & 2) != 0, (Flags & 4) != 0, (Flags & 8) != 0>;
+  return &contact_laws<(Flags & 1) != 0, (Flags & 2) != 0, (Flags & 4) != 0>;
 }
 
 template <int... F>
@@ -272,9 +294,20 @@ constexpr auto make_table(std::integer_sequence<int, F...> /*unused*/) {
 
 PairGeometryKernel pair_geometry_kernel() { return &pair_geometry; }
 
-// The 16 kernels of this instruction set, indexed by LawFlags::index().
+ConductionKernel conduction_kernel(std::size_t fields, bool uniform) {
+  static_assert(kMaxFusedFields == 3);
+  switch (fields) {
+    case 0: return uniform ? &conduction<0, true> : &conduction<0, false>;
+    case 1: return uniform ? &conduction<1, true> : &conduction<1, false>;
+    case 2: return uniform ? &conduction<2, true> : &conduction<2, false>;
+    case 3: return uniform ? &conduction<3, true> : &conduction<3, false>;
+    default: return nullptr;
+  }
+}
+
+// The 8 kernels of this instruction set, indexed by LawFlags::index().
 const ContactLawsKernel* kernel_table() {
-  static constexpr auto table = make_table(std::make_integer_sequence<int, 16>{});
+  static constexpr auto table = make_table(std::make_integer_sequence<int, 8>{});
   return table.data();
 }
 

@@ -1,6 +1,7 @@
 // Which instruction set's contact-law kernels run (include/granheat/forces/contact_laws.hpp).
 #include <cstdlib>
 #include <mutex>
+#include <string>
 
 #include "granheat/core/error.hpp"
 #include "granheat/forces/contact_laws.hpp"
@@ -11,15 +12,18 @@ namespace detail {
 namespace simd_generic {
 const ContactLawsKernel* kernel_table();
 PairGeometryKernel pair_geometry_kernel();
+ConductionKernel conduction_kernel(std::size_t fields, bool uniform);
 }  // namespace simd_generic
 #if GRANHEAT_SIMD_X86
 namespace simd_avx2 {
 const ContactLawsKernel* kernel_table();
 PairGeometryKernel pair_geometry_kernel();
+ConductionKernel conduction_kernel(std::size_t fields, bool uniform);
 }  // namespace simd_avx2
 namespace simd_avx512 {
 const ContactLawsKernel* kernel_table();
 PairGeometryKernel pair_geometry_kernel();
+ConductionKernel conduction_kernel(std::size_t fields, bool uniform);
 }  // namespace simd_avx512
 #endif
 }  // namespace detail
@@ -32,6 +36,8 @@ struct SimdKernel {
   const detail::ContactLawsKernel* (*table)();
   // cppcheck-suppress unusedStructMember ; read through current().geometry() (a false positive)
   detail::PairGeometryKernel (*geometry)();
+  // cppcheck-suppress unusedStructMember ; read through current().conduction() (a false positive)
+  detail::ConductionKernel (*conduction)(std::size_t fields, bool uniform);
   bool (*supported)();
 };
 
@@ -48,10 +54,13 @@ bool always() { return true; }
 
 // Narrowest first.
 const SimdKernel kKernels[] = {
-    {"generic", &detail::simd_generic::kernel_table, &detail::simd_generic::pair_geometry_kernel, &always},
+    {"generic", &detail::simd_generic::kernel_table, &detail::simd_generic::pair_geometry_kernel,
+     &detail::simd_generic::conduction_kernel, &always},
 #if GRANHEAT_SIMD_X86
-    {"avx2", &detail::simd_avx2::kernel_table, &detail::simd_avx2::pair_geometry_kernel, &avx2_supported},
-    {"avx512", &detail::simd_avx512::kernel_table, &detail::simd_avx512::pair_geometry_kernel, &avx512_supported},
+    {"avx2", &detail::simd_avx2::kernel_table, &detail::simd_avx2::pair_geometry_kernel,
+     &detail::simd_avx2::conduction_kernel, &avx2_supported},
+    {"avx512", &detail::simd_avx512::kernel_table, &detail::simd_avx512::pair_geometry_kernel,
+     &detail::simd_avx512::conduction_kernel, &avx512_supported},
 #endif
 };
 
@@ -96,6 +105,12 @@ const SimdKernel& current() {
 
 detail::ContactLawsKernel detail::contact_laws_kernel(LawFlags flags) { return current().table()[flags.index()]; }
 detail::PairGeometryKernel detail::pair_geometry_kernel() { return current().geometry(); }
+detail::ConductionKernel detail::conduction_kernel(std::size_t fields, bool uniform) {
+  if (fields > kMaxFusedFields)
+    throw Error("conduction kernel for " + std::to_string(fields) + " temperature fields (at most " +
+                std::to_string(kMaxFusedFields) + ")");
+  return current().conduction(fields, uniform);
+}
 
 std::vector<std::string> available_simd_kernels() {
   std::vector<std::string> names;

@@ -71,6 +71,9 @@ struct alignas(64) ContactBlock {
   Real tix[kBlockArray], tiy[kBlockArray], tiz[kBlockArray];  // torque on i
   Real tjx[kBlockArray], tjy[kBlockArray], tjz[kBlockArray];  // torque on j
   Real dissipated[kBlockArray], conductance[kBlockArray], elastic[kBlockArray];
+  // 3b. the fused conduction's heat flows (HeatFlowKernel): pair k's row
+  // from k * (fields + 1) on, the heat into i of each field, then H_c.
+  Real heat_flow[kBlockArray * (kMaxFusedFields + 1)];
 
   // (The scalars after the arrays, so that the arrays of doubles start on
   // cache lines: the vector loops then split the same way, checked below.)
@@ -84,17 +87,14 @@ struct alignas(64) ContactBlock {
   // remainder loop.
   std::size_t lanes = 0;
 
-  // The arrays are not zeroed (a block is made per pass): the kernels read
-  // only what the stages before them wrote, up to b.lanes, except ks_i and
-  // ks_j with one conductivity (the laws compute both cases, then select).
-  // cppcheck-suppress uninitMemberVar ; deliberate, as said above
-  ContactBlock() {
-    for (std::size_t k = 0; k < kBlockArray; ++k) ks_i[k] = ks_j[k] = 1.0;
-  }
+  // (No constructor: `ContactBlock b;` leaves the arrays unset, and each
+  // pass makes one. The kernels read only what the stages before them
+  // wrote, up to b.lanes.)
 };
 static_assert(offsetof(ContactBlock, pair_touching) % 64 == 0 && offsetof(ContactBlock, rx) % 64 == 0 &&
               offsetof(ContactBlock, di) % 64 == 0 && offsetof(ContactBlock, nx) % 64 == 0 &&
-              offsetof(ContactBlock, elastic) % 64 == 0 && kBlockArray * sizeof(Real) % 64 == 0);
+              offsetof(ContactBlock, elastic) % 64 == 0 && offsetof(ContactBlock, heat_flow) % 64 == 0 &&
+              kBlockArray * sizeof(Real) % 64 == 0);
 
 // What the laws need besides the model and the block (plain numbers, so
 // that the instruction-set kernels share no inline code with the rest).
@@ -102,18 +102,13 @@ struct LawInputs {
   Real strain_rate[3] = {0.0, 0.0, 0.0};  // dL/dt / L per axis
   Real image_velocity = 0.0;              // gamma_dot Ly
   Real dt = 0.0;
-  // >= 0: every grain has this conductivity, and the pass skips ks_i, ks_j.
-  Real uniform_conductivity = -1.0;
 };
 
 // Flags of a kernel: which laws and which per-contact results.
 struct LawFlags {
   bool rolling = false, twisting = false;
-  bool conductance = false;  // b.conductance (fused conduction, observers)
-  bool energy = false;       // b.elastic (stored energy, observers)
-  [[nodiscard]] int index() const {
-    return (rolling ? 1 : 0) | (twisting ? 2 : 0) | (conductance ? 4 : 0) | (energy ? 8 : 0);
-  }
+  bool energy = false;  // b.elastic (stored energy, observers)
+  [[nodiscard]] int index() const { return (rolling ? 1 : 0) | (twisting ? 2 : 0) | (energy ? 4 : 0); }
 };
 
 using ContactLawsKernel = void (*)(const ContactModel& model, const LawInputs& in, ContactBlock& b);
@@ -142,6 +137,28 @@ struct PairGeometryInputs {
 };
 using PairGeometryKernel = void (*)(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b);
 PairGeometryKernel pair_geometry_kernel();
+
+// Stage 3b, when the pass needs the conductances (the fused conduction,
+// observers), compiled per instruction set like the laws: each touching
+// pair's H_c (eq. 4) from the laws' contact radius into b.conductance and,
+// with temperature fields, its heat into i of each field f (eq. 5 with the
+// imposed gradient, PHYSICS.md 4-5),
+//   q_f = H_c ((G_f . r_c) + theta_f[j] - theta_f[i]),
+// then H_c, into its row of b.heat_flow. One pair per lane (the grains'
+// theta gathered), so that stage 4 only adds the rows to the grains'
+// HeatSums rows (i: + the row; j: - the flows, + H_c).
+struct ConductionInputs {
+  // >= 0: every grain has this conductivity (b.ks_i and b.ks_j are not
+  // read); otherwise gather_motion has put the grains' ks there.
+  Real uniform_conductivity = -1.0;
+  const Real* theta = nullptr;  // field-major, fields * grains
+  std::size_t grains = 0;
+  Real gradient[kMaxFusedFields][3] = {};  // G_f
+};
+using ConductionKernel = void (*)(const ConductionInputs& in, ContactBlock& b);
+// The kernel for 0 (conductances only) to kMaxFusedFields fields, with one
+// conductivity (in.uniform_conductivity >= 0) or per-grain ones.
+ConductionKernel conduction_kernel(std::size_t fields, bool uniform);
 
 }  // namespace detail
 

@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <utility>
@@ -111,7 +113,9 @@ namespace detail {
 //   2. gather_motion, touching pairs: the grains' sizes, masses and
 //      velocities and the pair's history, copied into the block;
 //   3. the contact laws (contact/*.hpp), one pair per SIMD lane, compiled per
-//      instruction set (src/forces/contact_laws_body.hpp);
+//      instruction set (src/forces/contact_laws_body.hpp); then, when the
+//      conductances are wanted, 3b: the conductances and the fused
+//      conduction's heat flows, likewise (ConductionKernel);
 //   4. scatter: history back to the table, forces, torques, the sums over
 //      contacts, heat flows and the observer, in pair order.
 // The result does not depend on the block size or the instruction set.
@@ -209,6 +213,57 @@ void prefetch_rows(const Particles& p, const ContactTable& table, const PassSink
 
 inline constexpr Index kNoGrain = -1;
 
+// Two doubles as one SSE2 (or NEON) register, GCC's and Clang's vector
+// extension: stage 4 adds the heat rows two numbers per instruction.
+using RealPair = Real __attribute__((vector_size(2 * sizeof(Real))));
+using BitsPair = std::int64_t __attribute__((vector_size(2 * sizeof(Real))));
+[[gnu::always_inline]] inline RealPair load_pair(const Real* p) {
+  RealPair v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline void store_pair(Real* p, RealPair v) { std::memcpy(p, &v, sizeof v); }
+
+// A row of Stride numbers (a HeatSums row, or the heat_flow row of one
+// contact) as whole pairs, then the last number alone when Stride is odd.
+template <std::size_t Stride>
+struct PairedRow {
+  static constexpr std::size_t kPairs = Stride / 2;
+  static constexpr bool kTail = Stride % 2 == 1;
+  std::array<RealPair, kPairs> pairs{};
+  Real tail = 0.0;
+
+  [[gnu::always_inline]] static PairedRow load(const Real* p) {
+    PairedRow r;
+    for (std::size_t c = 0; c < kPairs; ++c) r.pairs[c] = load_pair(p + 2 * c);
+    if constexpr (kTail) r.tail = p[Stride - 1];
+    return r;
+  }
+  [[gnu::always_inline]] void store(Real* p) const {
+    for (std::size_t c = 0; c < kPairs; ++c) store_pair(p + 2 * c, pairs[c]);
+    if constexpr (kTail) p[Stride - 1] = tail;
+  }
+  PairedRow& operator+=(const PairedRow& o) {
+    for (std::size_t c = 0; c < kPairs; ++c) pairs[c] += o.pairs[c];
+    if constexpr (kTail) tail += o.tail;
+    return *this;
+  }
+  // The row with its first `negated` numbers' signs flipped (exact: a + (-q)
+  // is a - q bit for bit).
+  template <std::size_t Negated>
+  [[nodiscard]] PairedRow flipped() const {
+    PairedRow r = *this;
+    for (std::size_t c = 0; c < kPairs; ++c) {
+      const BitsPair sign = {2 * c < Negated ? std::numeric_limits<std::int64_t>::min() : 0,
+                             2 * c + 1 < Negated ? std::numeric_limits<std::int64_t>::min() : 0};
+      r.pairs[c] = reinterpret_cast<RealPair>(reinterpret_cast<BitsPair>(pairs[c]) ^ sign);
+    }
+    if constexpr (kTail)
+      if (Stride - 1 < Negated) r.tail = -tail;
+    return r;
+  }
+};
+
 // Stage 4's sums on the first grain i of a run of consecutive pairs with
 // the same i (the list is sorted by i), kept in registers: the same
 // additions in the same order as `out.force[i] -= f` pair by pair (a pair's
@@ -221,7 +276,7 @@ struct FirstGrainSums {
   static constexpr std::size_t kStride = heat_sums_stride(Fields);
   Index grain = kNoGrain;
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
-  std::array<Real, kStride> heat{};
+  PairedRow<kStride> heat;
 
   // Stores the current grain's sums (if there is one) and starts on grain i.
   void move_to(Index i, const PassSinks& out) {
@@ -230,8 +285,7 @@ struct FirstGrainSums {
     const auto g = static_cast<std::size_t>(i);
     force = out.force[g];
     torque = out.torque[g];
-    if constexpr (Fields > 0)
-      for (std::size_t f = 0; f < kStride; ++f) heat[f] = out.heat[g * kStride + f];
+    if constexpr (Fields > 0) heat = PairedRow<kStride>::load(out.heat + g * kStride);
   }
   // Stores the current grain's sums, if there is one (the end of a block).
   void store(const PassSinks& out) const {
@@ -239,42 +293,28 @@ struct FirstGrainSums {
     const auto g = static_cast<std::size_t>(grain);
     out.force[g] = force;
     out.torque[g] = torque;
-    if constexpr (Fields > 0)
-      for (std::size_t f = 0; f < kStride; ++f) out.heat[g * kStride + f] = heat[f];
+    if constexpr (Fields > 0) heat.store(out.heat + g * kStride);
   }
 };
 
-// Stage 4's heat flows (eq. 5) for Fields fields: each contact's heat into
-// i, H_c (G_f . r_c + theta_j - theta_i), added to i's row (FirstGrainSums)
-// and taken from j's, with the conductance sum. The pass's numbers are
-// copied here, so that the stores into the rows do not make the loop
-// reload them.
+// Stage 4's part of the fused conduction (eq. 5) for Fields fields: stage
+// 3b (ConductionKernel, forces/contact_laws.hpp) has put each contact's row
+// (the heat into i per field, then H_c) in the block; i's HeatSums row
+// (FirstGrainSums) gains it, j's loses the flows and gains H_c. The rows'
+// pointer is copied here, so that the stores into them do not make the
+// loop reload it.
 template <std::size_t Fields>
 struct StageFourHeat {
   static constexpr std::size_t kStride = heat_sums_stride(Fields);
-  std::array<const Real*, Fields> theta{};
-  std::array<Real, Fields> gx{}, gy{}, gz{};
   Real* rows = nullptr;
 
-  StageFourHeat(const ConductionInPass& in, const PassSinks& out) : rows(out.heat) {
-    for (std::size_t f = 0; f < Fields; ++f) {
-      theta[f] = in.theta + f * in.grains;
-      gx[f] = in.gradient[f].x();
-      gy[f] = in.gradient[f].y();
-      gz[f] = in.gradient[f].z();
-    }
-  }
-
-  void add(FirstGrainSums<Fields>& first, const ContactBlock& b, std::size_t k, Index i, Index j) const {
+  void add(FirstGrainSums<Fields>& first, const ContactBlock& b, std::size_t k, Index j) const {
     Real* row_j = rows + static_cast<std::size_t>(j) * kStride;
-    const Real h = b.conductance[k];
-    for (std::size_t f = 0; f < Fields; ++f) {
-      const Real q = h * ((gx[f] * b.rx[k] + gy[f] * b.ry[k] + gz[f] * b.rz[k]) + theta[f][j] - theta[f][i]);
-      first.heat[f] += q;
-      row_j[f] -= q;
-    }
-    first.heat[Fields] += h;
-    row_j[Fields] += h;
+    const auto flow = PairedRow<kStride>::load(b.heat_flow + k * kStride);
+    first.heat += flow;
+    PairedRow<kStride> sums_j = PairedRow<kStride>::load(row_j);
+    sums_j += flow.template flipped<Fields>();
+    sums_j.store(row_j);
   }
 };
 
@@ -299,10 +339,21 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   for (int axis = 0; axis < 3; ++axis) in.strain_rate[axis] = strain_rate[axis];
   in.image_velocity = cell.image_velocity();
   in.dt = dt;
-  if constexpr (kConductance)
-    in.uniform_conductivity =
+  const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kEnergy});
+  // Stage 3b's inputs and kernel (the conductances, and the heat flows of the fused conduction).
+  ConductionInputs conduction_in;
+  ConductionKernel conduction = nullptr;
+  if constexpr (kConductance) {
+    conduction_in.uniform_conductivity =
         std::isnan(heat.uniform_conductivity) ? uniform_conductivity(p.conductivity) : heat.uniform_conductivity;
-  const ContactLawsKernel laws = contact_laws_kernel({Rolling, Twisting, kConductance, kEnergy});
+    if constexpr (kConduct) {
+      conduction_in.theta = heat.theta;
+      conduction_in.grains = heat.grains;
+      for (std::size_t f = 0; f < Fields; ++f)
+        for (int axis = 0; axis < 3; ++axis) conduction_in.gradient[f][axis] = heat.gradient[f][axis];
+    }
+    conduction = conduction_kernel(Fields, conduction_in.uniform_conductivity >= 0.0);
+  }
   const PairGeometryKernel geometry = pair_geometry_kernel();
   // Stage 1's inputs for the whole pass (gather_touching offsets the pairs per block).
   PairGeometryInputs geometry_in;
@@ -323,18 +374,19 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   Vec3* const spring = table.tangential_displacement.data();
   Vec3* const rolling = table.rolling_angle.data();
   Real* const twist = table.twist_angle.data();
-  const StageFourHeat<Fields> stage_four_heat(heat, sinks);
+  const StageFourHeat<Fields> stage_four_heat{sinks.heat};
   ContactBlock b;
   for (std::size_t block = begin; block < end; block += kContactBlock) {
     if (prefetch_rows)
       detail::prefetch_rows<kConduct>(p, table, out, Fields, std::min(end, block + kContactBlock),
                                       std::min(end, block + 2 * kContactBlock));
     gather_touching(geometry_in, table, block, std::min(end, block + kContactBlock), geometry, b);
-    if (kConductance && in.uniform_conductivity < 0.0)
+    if (kConductance && conduction_in.uniform_conductivity < 0.0)
       gather_motion<Rolling, Twisting, true>(p, table, b);
     else
       gather_motion<Rolling, Twisting, false>(p, table, b);
     laws(model, in, b);
+    if constexpr (kConductance) conduction(conduction_in, b);
     totals.contacts += static_cast<Index>(b.count);
     // Stage 4, in pair order.
     FirstGrainSums<Fields> first;
@@ -355,7 +407,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
       first.force -= f;
       first.torque += Vec3(b.tix[k], b.tiy[k], b.tiz[k]);
       sinks.torque[j] += Vec3(b.tjx[k], b.tjy[k], b.tjz[k]);
-      if constexpr (kConduct) stage_four_heat.add(first, b, k, i, j);
+      if constexpr (kConduct) stage_four_heat.add(first, b, k, j);
       if constexpr (kRecord) {
         const Vec3 n(b.nx[k], b.ny[k], b.nz[k]);
         const Vec3 ft(b.ftx[k], b.fty[k], b.ftz[k]);
