@@ -33,6 +33,16 @@ struct PassResult {
   std::vector<Real> conductance, dissipated, elastic;
 };
 
+// The sheared test packing with `keys` set, sheared for `steps` steps (the
+// contacts then have history, some slide).
+Simulation sheared_for(const std::vector<std::string>& keys, int steps) {
+  const Packing& pk = sheared_packing();
+  Simulation sim(parse_config("", keys, "<simd test>"), pk.particles, pk.cell);
+  sim.start_shear();
+  for (int s = 0; s < steps; ++s) sim.step();
+  return sim;
+}
+
 PassResult pass_with(const std::string& kernel, Simulation& sim) {
   select_simd_kernel(kernel);
   PassResult r{sim.particles(), sim.contacts(), {}, {}, {}, {}};
@@ -61,14 +71,9 @@ TEST(SimdKernels, GenericIsAlwaysAvailableAndFirst) {
 
 TEST(SimdKernels, EveryKernelGivesTheGenericBits) {
   KernelGuard guard;
-  const Packing& pk = sheared_packing();
-  const Config c = parse_config("",
-                                {"grains.count=300", "grains.seed=7", "thermal.enabled=true", "material.rolling=true",
-                                 "material.twisting=true", "material.tangential_damping=0.2"},
-                                "<simd test>");
-  Simulation sim(c, pk.particles, pk.cell);
-  sim.start_shear();
-  for (int s = 0; s < 30; ++s) sim.step();  // contacts with history, some sliding
+  Simulation sim = sheared_for({"grains.count=300", "grains.seed=7", "thermal.enabled=true", "material.rolling=true",
+                                "material.twisting=true", "material.tangential_damping=0.2"},
+                               30);
   const PassResult ref = pass_with("generic", sim);
   ASSERT_GT(ref.totals.contacts, 300);
   for (const std::string& name : available_simd_kernels()) {
@@ -97,11 +102,7 @@ TEST(SimdKernels, EveryKernelGivesTheGenericBits) {
 // that the reduction of the threads' sums runs too.
 TEST(SimdKernels, FusedConductionGivesTheGenericBits) {
   KernelGuard guard;
-  const Packing& pk = sheared_packing();
-  const Config c = parse_config("", {"thermal.enabled=true", "thermal.measure_tensor=true"}, "<simd test>");
-  Simulation sim(c, pk.particles, pk.cell);
-  sim.start_shear();
-  for (int s = 0; s < 30; ++s) sim.step();  // theta no longer the initial field
+  Simulation sim = sheared_for({"thermal.enabled=true", "thermal.measure_tensor=true"}, 30);  // theta has moved on
   const ThermalState& th = sim.thermal();
   ASSERT_EQ(th.fields(), 3U);
   Particles mixed = sim.particles();
@@ -159,11 +160,7 @@ ContactTable single_pair(const ContactTable& t, std::size_t c) {
 // a history, as if they had just separated, which the pass must reset.
 TEST(SimdKernels, EveryListedPairGetsTheLawItGetsAlone) {
   KernelGuard guard;
-  const Packing& pk = sheared_packing();
-  const Config c = parse_config("", {"material.rolling=true", "material.twisting=true"}, "<simd test>");
-  Simulation sim(c, pk.particles, pk.cell);
-  sim.start_shear();
-  for (int s = 0; s < 20; ++s) sim.step();
+  Simulation sim = sheared_for({"material.rolling=true", "material.twisting=true"}, 20);
   ContactTable listed = sim.contacts();
   const Particles& grains = sim.particles();
   std::size_t separated = 0;
