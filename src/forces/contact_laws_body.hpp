@@ -256,8 +256,12 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
 template <std::size_t Fields, bool Uniform>
 void conduction(const ConductionInputs& in, ContactBlock& b) {
   constexpr std::size_t kRow = Fields + 1;
-  std::array<const Real*, Fields> theta{};
-  std::array<Real, Fields> gx{}, gy{}, gz{};
+  // Plain arrays: std::array's operator[], when the compiler does not inline
+  // it (-O1 under the sanitizers), would be a weak symbol compiled for this
+  // instruction set (SimdKernels.ShareNoInlineCode).
+  constexpr std::size_t kLength = Fields > 0 ? Fields : 1;
+  const Real* theta[kLength] = {};
+  Real gx[kLength] = {}, gy[kLength] = {}, gz[kLength] = {};
   for (std::size_t f = 0; f < Fields; ++f) {
     theta[f] = in.theta + f * in.grains;
     gx[f] = in.gradient[f][0];
