@@ -71,7 +71,7 @@ struct alignas(64) ContactBlock {
   Real tix[kBlockArray], tiy[kBlockArray], tiz[kBlockArray];  // torque on i
   Real tjx[kBlockArray], tjy[kBlockArray], tjz[kBlockArray];  // torque on j
   Real dissipated[kBlockArray], conductance[kBlockArray], elastic[kBlockArray];
-  // 3b. the fused conduction's heat flows (HeatFlowKernel): pair k's row
+  // 3b. the fused conduction's heat flows (ConductionKernel): pair k's row
   // from k * (fields + 1) on, the heat into i of each field, then H_c.
   Real heat_flow[kBlockArray * (kMaxFusedFields + 1)];
 
