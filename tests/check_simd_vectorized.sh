@@ -11,6 +11,29 @@
 # usage: check_simd_vectorized.sh OBJECT...
 status=0
 checked=0
+# kernel_report DISASSEMBLY PATTERN FUNCTION: per instantiation of FUNCTION,
+# 1 when PATTERN is in it (else 0), then its name.
+kernel_report() {
+  printf '%s\n' "$1" | awk -v packed="$2" '
+    /^[0-9a-f]+ <.*>:$/ { if (name != "") print found, name; name = $0; found = 0; next }
+    $0 ~ packed { found = 1 }
+    END { if (name != "") print found, name }' | grep "$3<"
+}
+# expect_vectorized DISASSEMBLY PATTERN FUNCTION COUNT WHAT (of object $obj)
+expect_vectorized() {
+  report=$(kernel_report "$1" "$2" "$3")
+  functions=$(printf '%s\n' "$report" | grep -c "$3<")
+  scalar=$(printf '%s\n' "$report" | grep '^0 ')
+  if [ "$functions" -ne "$4" ]; then
+    echo "$obj: $functions $3 instantiations, expected $4" >&2
+    status=1
+  fi
+  if [ -n "$scalar" ]; then
+    echo "$obj: $3 without a packed $5 (not vectorized):" >&2
+    printf '%s\n' "$scalar" >&2
+    status=1
+  fi
+}
 for obj in "$@"; do
   case $obj in
     *contact_laws_generic*) packed='sqrtpd[[:space:]].*%xmm' multiply='mulpd[[:space:]].*%xmm' ;;
@@ -19,31 +42,9 @@ for obj in "$@"; do
     *) continue ;;
   esac
   checked=$((checked + 1))
-  # Per function of the object: its name, then 1 when a packed square root is in it.
-  # kernel_report PATTERN FUNCTION: per instantiation of FUNCTION, 1 when PATTERN is in it, then its name.
-  kernel_report() {
-    objdump -d -C --no-show-raw-insn "$obj" | awk -v packed="$1" '
-      /^[0-9a-f]+ <.*>:$/ { if (name != "") print found, name; name = $0; found = 0; next }
-      $0 ~ packed { found = 1 }
-      END { if (name != "") print found, name }' | grep "$2<"
-  }
-  # expect_vectorized PATTERN FUNCTION COUNT WHAT
-  expect_vectorized() {
-    report=$(kernel_report "$1" "$2")
-    functions=$(printf '%s\n' "$report" | grep -c "$2<")
-    scalar=$(printf '%s\n' "$report" | grep '^0 ')
-    if [ "$functions" -ne "$3" ]; then
-      echo "$obj: $functions $2 instantiations, expected $3" >&2
-      status=1
-    fi
-    if [ -n "$scalar" ]; then
-      echo "$obj: $2 without a packed $4 (not vectorized):" >&2
-      printf '%s\n' "$scalar" >&2
-      status=1
-    fi
-  }
-  expect_vectorized "$packed" contact_laws 8 'square root'
-  expect_vectorized "$multiply" conduction 8 multiply
+  disassembly=$(objdump -d -C --no-show-raw-insn "$obj")
+  expect_vectorized "$disassembly" "$packed" contact_laws 8 'square root'
+  expect_vectorized "$disassembly" "$multiply" conduction 8 multiply
 done
 if [ "$checked" -eq 0 ]; then
   echo "no contact_laws_* kernel object among the arguments" >&2
