@@ -11,8 +11,9 @@
 # 4. runs, R times each (min reported): granheat variants hertz, hertz_heat,
 #    full_model, sheared, sheared_heat at 1 and 2 threads; LAMMPS classic
 #    static, rolltwist static, classic shear and LIGGGHTS heat off / on at 1
-#    and 2 MPI ranks (1 thread per rank); the granheat scaling table
-#    (1e3, 1e4, 1e5 grains, 1 and 2 threads);
+#    and 2 MPI ranks (1 thread per rank); the scaling table (1e3, 1e4, 1e5
+#    grains, 1 and 2 threads / ranks): granheat hertz_heat and hertz, and
+#    LAMMPS classic static on the same packings;
 # 5. prints the table, the ratios granheat / peer and the heat overheads, and
 #    writes bench/results/peers.csv (min per configuration), peers_raw.csv
 #    (every run), peers.md (the printed report) and the machine load.
@@ -36,7 +37,7 @@ RUN_GRANHEAT=1
 RUN_SCALING=1
 THREADS="1 2"
 VARIANTS="hertz hertz_heat full_model sheared sheared_heat"
-SCALING_VARIANT=hertz_heat
+SCALING_VARIANTS="hertz_heat hertz"
 SCALING_GRAINS="1000 10000 100000"
 
 usage() {
@@ -51,7 +52,8 @@ options:
   --steps N           timed steps of the 5000-grain runs (default $NSTEPS)
   --threads "1 2"     thread / rank counts (default "$THREADS")
   --variants "..."    granheat variants (default "$VARIANTS")
-  --scaling-variant V granheat variant of the scaling table (default $SCALING_VARIANT)
+  --scaling-variants "..."  granheat variants of the scaling table (default "$SCALING_VARIANTS"; LAMMPS
+                      classic static runs next to them unless --no-peers)
   --no-peers | --no-granheat | --no-scaling   skip a part
 environment: BUILD_DIR ($BUILD_DIR), PEERS_SRC ($PEERS_SRC), MPI_BIND (core, as the peers; or none),
              PEERS_WORK ($PEERS_WORK, scratch copy of the peers), RESULTS ($RESULTS)
@@ -66,7 +68,7 @@ while [[ $# -gt 0 ]]; do
     --steps) NSTEPS=$2; shift ;;
     --threads) THREADS=$2; shift ;;
     --variants) VARIANTS=$2; shift ;;
-    --scaling-variant) SCALING_VARIANT=$2; shift ;;
+    --scaling-variant|--scaling-variants) SCALING_VARIANTS=$2; shift ;;
     --no-peers) RUN_PEERS=0 ;;
     --no-granheat) RUN_GRANHEAT=0 ;;
     --no-scaling) RUN_SCALING=0 ;;
@@ -195,11 +197,19 @@ EOF
   log "granheat $v threads=$t grains=$g rep $rep: $(grep -o ' us_per_grain_step=[^ ]*' "$logf.out" | tr -d ' ') (load $l0)"
 }
 
-# One peer run. args: code variant np rep
+# One peer run. args: code variant np rep [grains steps data rx ry rz]
+# (grains: the scaling table, LAMMPS only: the packing `data` replicated rx x ry x rz
+# by LAMMPS itself, with the deck scaling.lmp; otherwise the 5000-grain common problem)
 run_peer() {
-  local code=$1 v=$2 np=$3 rep=$4
+  local code=$1 v=$2 np=$3 rep=$4 grains=${5:-5000} nsteps=${6:-$NSTEPS}
+  local scaling=0 deck=bench.lmp deck_vars=()
+  if [[ $# -gt 4 ]]; then
+    scaling=1 deck=scaling.lmp
+    deck_vars=(-var data "$7" -var rx "$8" -var ry "$9" -var rz "${10}")
+  fi
   local l0; l0=$(load1)
   local logf=$LOGDIR/${code}_${v}_np${np}_r${rep}.log
+  [[ $scaling -eq 1 ]] && logf=$LOGDIR/${code}_${v}_g${grains}_np${np}_r${rep}.log
   rm -f "$logf" "$logf.cpu"
   # cpu_of: runs the command, writes "children CPU seconds, wall seconds" to $logf.cpu.
   local cpu_of=($PYTHON -c 'import resource, subprocess, sys, time
@@ -208,8 +218,8 @@ r = resource.getrusage(resource.RUSAGE_CHILDREN)
 open(sys.argv[1], "w").write("%f %f\n" % (r.ru_utime + r.ru_stime, w)); sys.exit(rc)' "$logf.cpu")
   if [[ $code == lammps ]]; then
     local model=${v%_*} mode=${v#*_}
-    (cd "$PEERS_WORK/lammps" && OMP_NUM_THREADS=1 "${cpu_of[@]}" $MPI -np "$np" lmp -in bench.lmp -var model "$model" \
-       -var mode "$mode" -var nsteps "$NSTEPS" -log "$logf" -screen none) >/dev/null 2>&1 || true
+    (cd "$PEERS_WORK/lammps" && OMP_NUM_THREADS=1 "${cpu_of[@]}" $MPI -np "$np" lmp -in "$deck" -var model "$model" \
+       -var mode "$mode" -var nsteps "$nsteps" "${deck_vars[@]}" -log "$logf" -screen none) >/dev/null 2>&1 || true
   else
     local cond=${v##*cond}
     (cd "$PEERS_WORK/liggghts" && OMP_NUM_THREADS=1 "${cpu_of[@]}" $MPI -np "$np" liggghts -in bench.lig -var cond "$cond" \
@@ -222,10 +232,11 @@ open(sys.argv[1], "w").write("%f %f\n" % (r.ru_utime + r.ru_stime, w)); sys.exit
   # there the share is that of the whole process tree (children CPU / (wall x ranks)).
   cpuuse=$(grep "% CPU use with" "$logf" 2>/dev/null | tail -1 | awk '{print $1}' | tr -d '%' || true)
   if [[ -z $wall ]]; then log "$code $v np=$np FAILED (see $logf)"; return 0; fi
-  $PYTHON - "$code" "$v" "$np" "$NSTEPS" "$rep" "$wall" "${z:-nan}" "$l0" "$CORES" "${cpuuse:-}" "$logf.cpu" >>"$RAW" <<'EOF'
+  $PYTHON - "$code" "$v" "$np" "$nsteps" "$rep" "$wall" "${z:-nan}" "$l0" "$CORES" "${cpuuse:-}" "$logf.cpu" \
+    "$grains" "$scaling" >>"$RAW" <<'EOF'
 import sys, datetime
-code, v, np_, n, rep, wall, z, load, cores, cpuuse, cpufile = sys.argv[1:12]
-grains = 5000
+code, v, np_, n, rep, wall, z, load, cores, cpuuse, cpufile, grains, scaling = sys.argv[1:14]
+grains = int(grains)
 us = 1e6 * float(wall) / (int(n) * grains)
 if cpuuse:
     share = float(cpuuse) / 100.0
@@ -235,14 +246,25 @@ else:
         share = min(1.0, c / (w * int(np_)))
     except (OSError, ValueError):
         share = float("nan")
+if scaling == "1" and grains > 5000:
+    z = "nan"  # LAMMPS's contact/atom count after `replicate` is wrong (0.43 at 1e5 grains, same pressure)
 contacts = "" if z == "nan" else "%d" % round(grains * float(z) / 2)
 z = "nan" if z == "nan" else "%.4f" % float(z)
 print(",".join([code, v, "mpi_ranks", np_, str(grains), n, rep, wall, "%.6f" % us, "%.6f" % (us * share),
                 "%.3f" % share, z, contacts, "", "", load, datetime.datetime.now().isoformat(timespec="seconds"),
-                cores, "0"]))
+                cores, scaling]))
 EOF
-  log "$code $v ranks=$np rep $rep: $(awk -v w="$wall" -v n="$NSTEPS" 'BEGIN{printf "us_per_grain_step=%.4f", 1e6*w/(n*5000)}') (load $l0)"
+  log "$code $v ranks=$np grains=$grains rep $rep: $(awk -v w="$wall" -v n="$nsteps" -v g="$grains" \
+    'BEGIN{printf "us_per_grain_step=%.4f", 1e6*w/(n*g)}') (load $l0)"
 }
+
+# The scaling table's LAMMPS deck: the peers' bench.lmp reading ${data} and
+# replicating it ${rx} x ${ry} x ${rz} (in the scratch copy, not the work tree).
+if [[ $RUN_SCALING -eq 1 && $RUN_PEERS -eq 1 && $HAVE_LMP -eq 1 ]]; then
+  sed 's|^read_data .*|read_data       ${data}\nreplicate       ${rx} ${ry} ${rz}|' "$PEERS_WORK/lammps/bench.lmp" \
+    >"$PEERS_WORK/lammps/scaling.lmp"
+  grep -q '^replicate' "$PEERS_WORK/lammps/scaling.lmp" || { log "ERROR: no read_data line in bench.lmp"; exit 1; }
+fi
 
 # Generated 1000-grain packing for the scaling table (granheat's preparation), cached.
 SMALL_DATA=$PEERS_WORK/common/granheat_1000.data
@@ -275,11 +297,22 @@ for rep in $(seq 1 "$REPS"); do
     for g in $SCALING_GRAINS; do
       read -r n w <<<"$(scaling_steps "$g")"
       for t in $THREADS; do
-        if [[ $g -eq 1000 ]]; then
-          run_granheat "$SCALING_VARIANT" "$t" 1000 "$n" "$w" "$rep" 1 "$SMALL_DATA"
-        else
-          # multiples of 5000 grains: periodic copies of the common packing (2x1x1, 5x2x2)
-          run_granheat "$SCALING_VARIANT" "$t" "$g" "$n" "$w" "$rep" 1
+        for v in $SCALING_VARIANTS; do
+          if [[ $g -eq 1000 ]]; then
+            run_granheat "$v" "$t" 1000 "$n" "$w" "$rep" 1 "$SMALL_DATA"
+          else
+            # multiples of 5000 grains: periodic copies of the common packing (2x1x1, 5x2x2)
+            run_granheat "$v" "$t" "$g" "$n" "$w" "$rep" 1
+          fi
+        done
+        if [[ $RUN_PEERS -eq 1 && $HAVE_LMP -eq 1 ]]; then
+          # the same packings (LAMMPS replicates the common one itself; its deck adds 500 warm-up steps)
+          case $g in
+            1000) run_peer lammps classic_static "$t" "$rep" 1000 "$n" "$SMALL_DATA" 1 1 1 ;;
+            10000) run_peer lammps classic_static "$t" "$rep" 10000 "$n" "$DATA" 2 1 1 ;;
+            100000) run_peer lammps classic_static "$t" "$rep" 100000 "$n" "$DATA" 5 2 2 ;;
+            *) log "LAMMPS scaling: no replication for $g grains, skipped" ;;
+          esac
         fi
       done
     done
