@@ -81,7 +81,7 @@ CollisionResult collide(const ContactModel& model, double d0, double d1, double 
   for (long step = 0; step < 10000000 && !ended; ++step) {
     half_kick(p, dt);
     drift(p, cell, dt);
-    ContactSums sums(2);
+    ContactSums sums;
     compute_contact_forces(p, cell, table, model, dt, sums);
     half_kick(p, dt);
     t += dt;
@@ -208,7 +208,7 @@ TEST(ContactLawHertz, PassForceIsMinusGradientOfPassEnergy) {
     add_grain(p, x, 1.1);
     LeesEdwardsCell cell(Vec3(6.0, 6.0, 6.0), 0.0);
     ContactTable table = test::table_of({{0, 1}});
-    ContactSums sums(2);
+    ContactSums sums;
     compute_contact_forces(p, cell, table, model, 0.0, sums);
     if (force_on_j) *force_on_j = p.force[1];
     return sums.elastic_energy;
@@ -243,7 +243,7 @@ struct FixedPair {
   double a() const { return contact::contact_radius(1.0, overlap); }
   double fn() const { return model.normal.elastic_force(a(), overlap); }
   ContactSums step(double dt) {
-    ContactSums sums(2);
+    ContactSums sums;
     compute_contact_forces(p, cell, table, model, dt, sums);
     return sums;
   }

@@ -43,7 +43,7 @@ Measurement measure(const LatticeCase& c, ContactPassTotals* totals = nullptr, R
   NeighborList list;
   ContactTable table;
   test::build_table(p, c.cell, list, table);
-  ContactSums sums(p.size());
+  ContactSums sums;
   const ContactModel model = test::make_model({.youngs_modulus = E, .damping_ratio = zeta});
   const ContactPassTotals t = compute_contact_forces(p, c.cell, table, model, 0.0, sums);
   if (totals) *totals = t;

@@ -346,5 +346,93 @@ TEST(Threads, TrajectoriesAgreeToRoundOffAndRepeatBitwise) {
   EXPECT_NEAR(one.heat_generated(), two.heat_generated(), 1e-9 * std::abs(one.heat_generated()));
 }
 
+// A measured step runs on the threads too (each thread observes its chunk,
+// merged in thread order): the same measurement as one thread up to the
+// order of the sums, the same contacts in the same order, bitwise the same
+// on every run with a thread count.
+Real relative(const Mat3& a, const Mat3& b) { return (a - b).cwiseAbs().maxCoeff() / std::max(1e-300, b.norm()); }
+
+void expect_same_measurement(const Measurement& a, const Measurement& b, Real tolerance) {
+  EXPECT_EQ(a.contacts, b.contacts);
+  EXPECT_EQ(a.coordination_nonrattler, b.coordination_nonrattler);
+  EXPECT_EQ(a.rattler_fraction, b.rattler_fraction);
+  EXPECT_LE(relative(a.sigma_n, b.sigma_n), tolerance);
+  EXPECT_LE(relative(a.sigma_t, b.sigma_t), tolerance);
+  EXPECT_LE(relative(a.sigma_kin, b.sigma_kin), tolerance);
+  EXPECT_LE(relative(a.k_sum, b.k_sum), tolerance);
+  EXPECT_NEAR(a.kinetic_energy, b.kinetic_energy, tolerance * b.kinetic_energy);
+  EXPECT_NEAR(a.elastic_energy, b.elastic_energy, tolerance * b.elastic_energy);
+  ASSERT_EQ(a.thermal.fields, b.thermal.fields);
+  ASSERT_TRUE(a.thermal.tensor && b.thermal.tensor);
+  EXPECT_LE(relative(a.thermal.k_direct, b.thermal.k_direct), tolerance);
+}
+
+TEST(Threads, MeasuredStepsAgreeToRoundOffAndRepeatBitwise) {
+  const Packing& pk = sheared_packing();
+  struct Run {
+    Measurement m;
+    ContactRecorder contacts;
+    std::vector<Vec3> position;
+  };
+  auto run = [&](int threads) {
+    Simulation sim(moving_config(threads), pk.particles, pk.cell);
+    sim.start_shear();
+    for (int k = 0; k < 20; ++k) sim.step();
+    Run r;
+    r.m = sim.step_and_measure(&r.contacts);
+    r.position = sim.particles().position;
+    return r;
+  };
+  const Run one = run(1), two = run(2), three = run(3), two_again = run(2);
+  ASSERT_GT(one.m.contacts, 500);
+  for (const Run* r : {&two, &three}) {
+    SCOPED_TRACE(r == &two ? "2 threads" : "3 chunks");
+    expect_same_measurement(r->m, one.m, 1e-10);
+    // The contacts of a serial pass, in its order.
+    EXPECT_EQ(r->contacts.first, one.contacts.first);
+    EXPECT_EQ(r->contacts.second, one.contacts.second);
+    EXPECT_LE(max_diff(r->contacts.branch, one.contacts.branch), 1e-10);
+    EXPECT_LE(max_diff(r->contacts.normal_force, one.contacts.normal_force),
+              1e-10 * max_abs(one.contacts.normal_force));
+  }
+  EXPECT_EQ(one.contacts.first.size(), static_cast<std::size_t>(one.m.contacts));
+  // Deterministic for a thread count: every number the same.
+  EXPECT_EQ(two.m.sigma, two_again.m.sigma);
+  EXPECT_EQ(two.m.k_sum, two_again.m.k_sum);
+  EXPECT_EQ(two.m.thermal.k_direct, two_again.m.thermal.k_direct);
+  EXPECT_EQ(two.m.kinetic_energy, two_again.m.kinetic_energy);
+  EXPECT_EQ(two.contacts.normal_force, two_again.contacts.normal_force);
+  EXPECT_EQ(two.position, two_again.position);
+}
+
+// Measuring a step changes nothing in the trajectory: the measured pass is
+// the plain one plus observers (same forces, same fused thermal step).
+TEST(Threads, MeasuringStepsLeavesTheTrajectoryBitwiseUnchanged) {
+  const Packing& pk = sheared_packing();
+  for (const auto& [threads, shear_heating] : {std::pair{1, false}, {2, false}, {1, true}, {2, true}}) {
+    SCOPED_TRACE("threads " + std::to_string(threads) + (shear_heating ? ", shear heating" : ", 3 gradients"));
+    const Config config =
+        shear_heating ? moving_config(threads, {"heating.shear_heating=true"}, false) : moving_config(threads);
+    auto run = [&](bool measure) {
+      Simulation sim(config, pk.particles, pk.cell);
+      sim.start_shear();
+      ContactRecorder contacts;
+      for (int k = 0; k < 30; ++k) {
+        if (measure && k % 3 == 0)
+          sim.step_and_measure(k % 9 == 0 ? &contacts : nullptr);
+        else
+          sim.step();
+      }
+      return sim;
+    };
+    const Simulation plain = run(false), measured = run(true);
+    EXPECT_EQ(plain.particles().position, measured.particles().position);
+    EXPECT_EQ(plain.particles().velocity, measured.particles().velocity);
+    EXPECT_EQ(plain.particles().angular_velocity, measured.particles().angular_velocity);
+    EXPECT_EQ(plain.thermal().theta, measured.thermal().theta);
+    EXPECT_EQ(plain.heat_generated(), measured.heat_generated());
+  }
+}
+
 }  // namespace
 }  // namespace granheat

@@ -167,7 +167,7 @@ inline Lattice face_centred_cubic(int n, Real d, Real dn) {
 // k_sum through the ContactSums observer of one contact pass (dt = 0: the
 // contact history does not move), independent of the recorded network.
 inline Mat3 contact_sums_k(Simulation& sim) {
-  ContactSums sums(sim.particles().size());
+  ContactSums sums;
   compute_contact_forces(sim.particles(), sim.cell(), sim.contacts(), sim.model(), 0.0, sums);
   return sums.conductance_sum / sim.cell().volume();
 }

@@ -231,7 +231,7 @@ void Simulation::finish_thermal_step(Real dt, bool stepped) {
 
 ThermalMeasurement Simulation::measure_thermal() const {
   if (!thermal_integrator_) return {};
-  ThermalMeasurement m = measure_heat_flux(thermal_, thermal_network(), particles_, cell_);
+  ThermalMeasurement m = measure_heat_flux(thermal_, thermal_network(), particles_, cell_, threads_);
   const auto bins = static_cast<std::size_t>(config_.output.profile_bins);
   if (bins > 0) {
     // Over the grains that conduct: a grain without contacts (rattler) is
@@ -306,6 +306,87 @@ Dilation Simulation::move_cell(Real dt) {
     }
   }
   return {};
+}
+
+ContactPassTotals Simulation::advance(std::vector<PassMeasurement>* measured) {
+  // The list check's displacements come with the drift (infinite: no list yet).
+  Real max_displacement2 = std::numeric_limits<Real>::infinity();
+  {
+    auto t = timers_.time(Phase::Integrate);
+    // The cell first (the kick does not depend on it), then the grains in one pass.
+    const Dilation dilation = move_cell(dt_);
+    if (neighbors_.built_for(particles_))
+      max_displacement2 = kick_dilate_drift(particles_, dilation, cell_, dt_, threads_,
+                                            neighbors_.displacement_since_build(cell_, total_shear_displacement_));
+    else
+      kick_dilate_drift(particles_, dilation, cell_, dt_, threads_, NoDisplacement{});
+  }
+  {
+    auto t = timers_.time(Phase::Neighbor);
+    const Real growth = diameters_changed_ ? std::max<Real>(0.0, neighbors_.max_growth(particles_)) : 0.0;
+    // A sort is due by the step count alone (not by when the list happens to
+    // be rebuilt), so that a run restored from a checkpoint sorts at the same
+    // steps and continues bitwise.
+    if (config_.numerics.sort_every > 0 && steps_ - last_sort_step_ >= config_.numerics.sort_every) {
+      sort_grains();
+      rebuild_neighbors();
+    } else if (neighbors_.exceeds_skin(max_displacement2, cell_, total_shear_displacement_, growth)) {
+      rebuild_neighbors();
+    }
+  }
+  ContactPassTotals totals;
+  const bool thermal_step = thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0;
+  {
+    auto t = timers_.time(Phase::Contacts);
+    ThreadedPassRequest request;
+    request.threads = threads_;
+    request.forces_zeroed = true;  // by kick_dilate_drift above
+    request.prefetch_rows = particles_.size() >= kPrefetchRowsFromGrains;
+    // The explicit integrator's inflows come with the forces; the others
+    // (and the slab sources, which need the conducting grains) use the network.
+    fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&
+                   thermal_.fields() <= detail::kMaxFusedFields;
+    if (fused_flows_) {
+      request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains,
+                            uniform_conductivity_};
+      request.heat_sums = &heat_sums_;
+    }
+    // A measured step's heat fluxes are those of this pass's network.
+    const bool record = (thermal_step && !fused_flows_) || (measured && thermal_integrator_);
+    if (record) request.network = &network_;
+    if (thermal_integrator_ && config_.heating.shear_heating) request.heat_deposit = &heat_deposit_;
+    totals = measured ? pass_.run_observed(particles_, cell_, table_, model_, dt_, request, *measured)
+                      : pass_.run(particles_, cell_, table_, model_, dt_, request);
+    network_current_ = record;
+  }
+  // The second kick, with the fused thermal step on its pass over the grains
+  // when the contact pass fused the conduction; otherwise the thermal step
+  // after it, over the network.
+  const Real thermal_dt = dt_ * static_cast<Real>(config_.thermal.solve_every);
+  const bool fold = thermal_step && fused_flows_;
+  FusedThermalStep fused{};
+  if (thermal_step) {
+    auto t = timers_.time(Phase::Thermal);
+    prepare_thermal_step(thermal_dt);
+    if (fold)
+      fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
+                                                     thermal_dt);
+  }
+  Real stable = 0.0;
+  {
+    auto t = timers_.time(Phase::Integrate);
+    stable = kick_and_account_energy(totals, fold ? &fused : nullptr);
+  }
+  if (thermal_step) {
+    auto t = timers_.time(Phase::Thermal);
+    finish_thermal_step(thermal_dt, fold && explicit_integrator_->finish_fused_step(thermal_, stable, thermal_dt));
+  }
+  last_sigma_yy_ = totals.virial_yy / cell_.volume();
+  last_pressure_ = totals.virial_trace / (3.0 * cell_.volume());
+  time_ += dt_;
+  if (phase_ == SimulationPhase::Shear) strain_ += cell_.shear_rate() * dt_;
+  ++steps_;
+  return totals;
 }
 
 bool Simulation::prepare(const std::function<void(const char*, Real)>& report, const std::function<bool()>& stop) {
@@ -384,42 +465,33 @@ void Simulation::reset_energy_budget() {
 
 namespace {
 
-// The largest overlap relative to the pair diameter in a contact pass.
-struct OverlapWatch {
-  Real max_ratio = 0.0;
-  Index i = -1, j = -1;
-  void operator()(const ContactRecord& c) {
-    const Real ratio = c.overlap / (c.contact_radius * c.contact_radius / c.overlap);  // a^2 = d_ij dn
-    if (ratio > max_ratio) {
-      max_ratio = ratio;
-      i = c.i;
-      j = c.j;
-    }
-  }
-};
-
 std::string num(double x) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.6g", x);
   return buffer;
 }
 
-std::string vec(const Vec3& v) { return "(" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + ")"; }
+std::string vec(const Vec3& v) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "(%.6g, %.6g, %.6g)", v.x(), v.y(), v.z());
+  return buffer;
+}
 
 }  // namespace
 
 Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
-  ContactSums sums(particles_.size());
-  OverlapWatch overlap;
-  if (recorder) {
-    auto all = observe_all(sums, overlap, *recorder);
-    step(all);
-  } else {
-    auto both = observe_all(sums, overlap);
-    step(both);
-  }
+  measured_.resize(static_cast<std::size_t>(std::max(1, threads_)));
+  for (PassMeasurement& m : measured_) m.clear(recorder != nullptr);
+  advance(&measured_);
+  // The threads' chunks in pair order: the sums of a serial pass (up to
+  // round-off), its pairs and contacts in its order.
+  PassMeasurement& pass = measured_[0];
+  for (std::size_t t = 1; t < measured_.size(); ++t) pass.append(measured_[t]);
+  if (recorder) std::swap(*recorder, pass.contacts);
+  const ContactSums& sums = pass.sums;
+  const OverlapWatch& overlap = pass.overlap;
   auto t = timers_.time(Phase::Measure);
-  Measurement m = measure_state(particles_, cell_, sums, time_, strain_);
+  Measurement m = measure_state(particles_, cell_, sums, time_, strain_, threads_);
   m.thermal = measure_thermal();
   m.external_work = external_work_;
   m.heat_generated = heat_generated_;

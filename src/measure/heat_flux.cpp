@@ -4,10 +4,12 @@
 #include <cmath>
 #include <limits>
 
+#include "granheat/core/parallel.hpp"
+
 namespace granheat {
 
 ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork& net, const Particles& p,
-                                     const LeesEdwardsCell& cell) {
+                                     const LeesEdwardsCell& cell, int threads) {
   ThermalMeasurement m;
   m.fields = s.fields();
   const Real volume = cell.volume();
@@ -15,19 +17,22 @@ ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork
   for (std::size_t f = 0; f < m.fields; ++f) {
     const Real* th = s.field(f);
     const Vec3& g = s.gradient[f];
-    Vec3 q_cond = Vec3::Zero(), q_adv = Vec3::Zero();
-    for (std::size_t c = 0; c < net.size(); ++c) {
+    Vec3 q_cond = parallel_sum(net.size(), threads, Vec3(Vec3::Zero()), [&](std::size_t c) -> Vec3 {
       const Index i = net.first[c], j = net.second[c];
       const Real phi = -net.conductance[c] * (g.dot(net.branch[c]) + th[j] - th[i]);  // i -> j
-      q_cond += phi * net.branch[c];
-    }
-    Real mean_t = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec3 v = p.velocity[i];
-      v.x() -= cell.streaming_velocity(p.position[i].y());
-      q_adv += s.capacity[i] * th[i] * v;
-      mean_t += s.temperature(f, i, p.position[i]);
-    }
+      return phi * net.branch[c];
+    });
+    // (C_i theta_i v'_i, T_i) summed over the grains.
+    const Eigen::Vector4d grain_sums =
+        parallel_sum(n, threads, Eigen::Vector4d(Eigen::Vector4d::Zero()), [&](std::size_t i) -> Eigen::Vector4d {
+          Vec3 v = p.velocity[i];
+          v.x() -= cell.streaming_velocity(p.position[i].y());
+          Eigen::Vector4d sum;
+          sum << s.capacity[i] * th[i] * v, s.temperature(f, i, p.position[i]);
+          return sum;
+        });
+    Vec3 q_adv = grain_sums.head<3>();
+    const Real mean_t = grain_sums[3];
     q_cond /= volume;
     q_adv /= volume;
     m.q_cond.push_back(q_cond);

@@ -1,5 +1,7 @@
 #include "granheat/measure/measurement.hpp"
 
+#include "granheat/core/parallel.hpp"
+
 namespace granheat {
 
 std::pair<Real, Real> nonrattler_coordination(std::size_t grains, const std::vector<std::pair<Index, Index>>& pairs) {
@@ -32,18 +34,27 @@ std::pair<Real, Real> nonrattler_coordination(std::size_t grains, const std::vec
   return {z, static_cast<Real>(kept)};
 }
 
-Mat3 kinetic_stress(const Particles& p, const LeesEdwardsCell& cell) {
-  Mat3 s = Mat3::Zero();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    Vec3 v = p.velocity[i];
-    v.x() -= cell.streaming_velocity(p.position[i].y());
-    s += p.mass[i] * v * v.transpose();
-  }
+namespace {
+
+// v'_i: grain i's velocity less the mean shear flow.
+Vec3 peculiar_velocity(const Particles& p, const LeesEdwardsCell& cell, std::size_t i) {
+  Vec3 v = p.velocity[i];
+  v.x() -= cell.streaming_velocity(p.position[i].y());
+  return v;
+}
+
+}  // namespace
+
+Mat3 kinetic_stress(const Particles& p, const LeesEdwardsCell& cell, int threads) {
+  const Mat3 s = parallel_sum(p.size(), threads, Mat3(Mat3::Zero()), [&](std::size_t i) -> Mat3 {
+    const Vec3 v = peculiar_velocity(p, cell, i);
+    return p.mass[i] * v * v.transpose();
+  });
   return s / cell.volume();
 }
 
 Measurement measure_state(const Particles& p, const LeesEdwardsCell& cell, const ContactSums& sums, Real time,
-                          Real strain) {
+                          Real strain, int threads) {
   Measurement m;
   m.time = time;
   m.strain = strain;
@@ -57,16 +68,15 @@ Measurement measure_state(const Particles& p, const LeesEdwardsCell& cell, const
   const auto [z_nr, kept] = nonrattler_coordination(p.size(), sums.pairs);
   m.coordination_nonrattler = z_nr;
   m.rattler_fraction = 1.0 - kept / n;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    Vec3 v = p.velocity[i];
-    v.x() -= cell.streaming_velocity(p.position[i].y());
-    m.kinetic_energy += 0.5 * p.mass[i] * v.squaredNorm() + 0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
-  }
+  m.kinetic_energy = parallel_sum(p.size(), threads, Real(0.0), [&](std::size_t i) {
+    return 0.5 * p.mass[i] * peculiar_velocity(p, cell, i).squaredNorm() +
+           0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
+  });
   m.elastic_energy = sums.elastic_energy;
   m.sigma_n = sums.normal_stress_sum / m.volume;
   m.sigma_t = sums.tangential_stress_sum / m.volume;
   m.sigma = m.sigma_n + m.sigma_t;
-  m.sigma_kin = kinetic_stress(p, cell);
+  m.sigma_kin = kinetic_stress(p, cell, threads);
   m.k_sum = sums.conductance_sum / m.volume;
   m.principal_sigma = shear_plane_principal(m.sigma);
   m.principal_sigma_n = shear_plane_principal(m.sigma_n);

@@ -13,8 +13,8 @@
 // contact pass accumulated (ConductionInPass: no second pass over the
 // contacts); cvode and steady take the conductance network the pass records
 // (thermal_state.hpp). The contact pass runs on numerics.threads OpenMP
-// threads (forces/threaded_contact_pass.hpp), except on measured steps,
-// whose observers run in one thread.
+// threads (forces/threaded_contact_pass.hpp), measured steps too: each
+// thread observes its own chunk of the contacts, merged in thread order.
 #include <functional>
 #include <limits>
 #include <memory>
@@ -61,8 +61,7 @@ class Simulation {
   void start_static();
   void set_phase(SimulationPhase phase) { phase_ = phase; }
 
-  template <class Observer = NoObserver>
-  ContactPassTotals step(Observer&& observe = {});
+  ContactPassTotals step() { return advance(nullptr); }
   // One step whose contact pass is measured; optionally records the contacts.
   // Every measured step also checks the state for a numerical blow-up and
   // throws NumericalError naming the step, the grain(s) and the likely
@@ -135,6 +134,9 @@ class Simulation {
  private:
   void init();
   void init_thermal();
+  // One step; measured: each thread's contacts are shown to its own
+  // PassMeasurement (at least threads_ of them), which the caller merges.
+  ContactPassTotals advance(std::vector<PassMeasurement>* measured);
   Dilation move_cell(Real dt);
   // The thermal step around the second kick (step()): prepare (sources,
   // ambient), then the fused step on the kick's pass or, when that was not
@@ -149,14 +151,6 @@ class Simulation {
   void check_health(const Measurement& m, Real max_overlap_ratio, Index overlap_i, Index overlap_j);
   // Returns the thermal step's smallest bound (infinite without one).
   Real kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal);
-  void deposit_heat(const ContactRecord& c) {
-    heat_deposit_[c.i] += 0.5 * c.dissipated;
-    heat_deposit_[c.j] += 0.5 * c.dissipated;
-  }
-  struct HeatDeposit {
-    Simulation* sim;
-    void operator()(const ContactRecord& c) const { sim->deposit_heat(c); }
-  };
 
   Config config_;
   DerivedParameters derived_;
@@ -182,13 +176,14 @@ class Simulation {
   ExplicitThermalIntegrator* explicit_integrator_ = nullptr;  // thermal_integrator_ when explicit
   ThreadedContactPass pass_;
   int threads_ = 1;
-  bool fused_flows_ = false;              // the last pass accumulated heat_sums_ for the thermal step
-  std::vector<Real> heat_sums_;           // fused conduction: inflows and sum_c H_c (HeatSums layout)
-  Real uniform_conductivity_ = -1.0;      // uniform_conductivity(particles_.conductivity), fixed for the run
-  std::vector<Vec3> peculiar_velocity_;   // advection of theta, reused
-  std::vector<Real> heat_deposit_;        // shear heating: energy per grain since the last thermal step
-  std::vector<Real> reference_diameter_;  // thermal expansion: diameters at the initial temperature
-  PermutationScratch sort_scratch_;       // sort_grains, reused
+  bool fused_flows_ = false;               // the last pass accumulated heat_sums_ for the thermal step
+  std::vector<Real> heat_sums_;            // fused conduction: inflows and sum_c H_c (HeatSums layout)
+  Real uniform_conductivity_ = -1.0;       // uniform_conductivity(particles_.conductivity), fixed for the run
+  std::vector<Vec3> peculiar_velocity_;    // advection of theta, reused
+  std::vector<Real> heat_deposit_;         // shear heating: energy per grain since the last thermal step
+  std::vector<Real> reference_diameter_;   // thermal expansion: diameters at the initial temperature
+  PermutationScratch sort_scratch_;        // sort_grains, reused
+  std::vector<PassMeasurement> measured_;  // step_and_measure: one per thread, reused
   Real external_work_ = 0.0, heat_generated_ = 0.0;
   Real last_power_ = 0.0;
   bool has_last_power_ = false;
@@ -197,105 +192,5 @@ class Simulation {
   Real overlap_alarm_ = 0.2;        // blow-up check: largest overlap / d_ij of a sane run
   bool diameters_changed_ = false;  // thermal expansion: check the list against the new sizes
 };
-
-template <class Observer>
-ContactPassTotals Simulation::step(Observer&& observe) {
-  // The list check's displacements come with the drift (infinite: no list yet).
-  Real max_displacement2 = std::numeric_limits<Real>::infinity();
-  {
-    auto t = timers_.time(Phase::Integrate);
-    // The cell first (the kick does not depend on it), then the grains in one pass.
-    const Dilation dilation = move_cell(dt_);
-    if (neighbors_.built_for(particles_))
-      max_displacement2 = kick_dilate_drift(particles_, dilation, cell_, dt_, threads_,
-                                            neighbors_.displacement_since_build(cell_, total_shear_displacement_));
-    else
-      kick_dilate_drift(particles_, dilation, cell_, dt_, threads_, NoDisplacement{});
-  }
-  {
-    auto t = timers_.time(Phase::Neighbor);
-    const Real growth = diameters_changed_ ? std::max<Real>(0.0, neighbors_.max_growth(particles_)) : 0.0;
-    // A sort is due by the step count alone (not by when the list happens to
-    // be rebuilt), so that a run restored from a checkpoint sorts at the same
-    // steps and continues bitwise.
-    if (config_.numerics.sort_every > 0 && steps_ - last_sort_step_ >= config_.numerics.sort_every) {
-      sort_grains();
-      rebuild_neighbors();
-    } else if (neighbors_.exceeds_skin(max_displacement2, cell_, total_shear_displacement_, growth)) {
-      rebuild_neighbors();
-    }
-  }
-  ContactPassTotals totals;
-  const bool thermal_step = thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0;
-  {
-    auto t = timers_.time(Phase::Contacts);
-    if constexpr (!std::is_same_v<std::remove_cvref_t<Observer>, NoObserver>) {
-      // A measured step: one thread, the caller's observers plus the network.
-      fused_flows_ = false;
-      if (thermal_integrator_ && config_.heating.shear_heating) {
-        network_.clear();
-        NetworkRecorder record_network{&network_};
-        HeatDeposit deposit{this};
-        auto all = observe_all(observe, record_network, deposit);
-        totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, all);
-      } else if (thermal_integrator_) {
-        network_.clear();
-        NetworkRecorder record_network{&network_};
-        auto both = observe_all(observe, record_network);
-        totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, both);
-      } else {
-        totals = compute_contact_forces(particles_, cell_, table_, model_, dt_, observe);
-      }
-      network_current_ = thermal_integrator_ != nullptr;
-    } else {
-      ThreadedPassRequest request;
-      request.threads = threads_;
-      request.forces_zeroed = true;  // by kick_dilate_drift above
-      request.prefetch_rows = particles_.size() >= kPrefetchRowsFromGrains;
-      // The explicit integrator's inflows come with the forces; the others
-      // (and the slab sources, which need the conducting grains) use the network.
-      fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&
-                     thermal_.fields() <= detail::kMaxFusedFields;
-      if (fused_flows_) {
-        request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains,
-                              uniform_conductivity_};
-        request.heat_sums = &heat_sums_;
-      }
-      const bool record = thermal_step && !fused_flows_;
-      if (record) request.network = &network_;
-      if (thermal_integrator_ && config_.heating.shear_heating) request.heat_deposit = &heat_deposit_;
-      totals = pass_.run(particles_, cell_, table_, model_, dt_, request);
-      network_current_ = record;
-    }
-  }
-  // The second kick, with the fused thermal step on its pass over the grains
-  // when the contact pass fused the conduction; otherwise the thermal step
-  // after it, over the network.
-  const Real thermal_dt = dt_ * static_cast<Real>(config_.thermal.solve_every);
-  const bool fold = thermal_step && fused_flows_;
-  FusedThermalStep fused{};
-  if (thermal_step) {
-    auto t = timers_.time(Phase::Thermal);
-    prepare_thermal_step(thermal_dt);
-    if (fold)
-      fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
-                                                     thermal_dt);
-  }
-  Real stable = 0.0;
-  {
-    auto t = timers_.time(Phase::Integrate);
-    stable = kick_and_account_energy(totals, fold ? &fused : nullptr);
-  }
-  if (thermal_step) {
-    auto t = timers_.time(Phase::Thermal);
-    finish_thermal_step(thermal_dt, fold && explicit_integrator_->finish_fused_step(thermal_, stable, thermal_dt));
-  }
-  last_sigma_yy_ = totals.virial_yy / cell_.volume();
-  last_pressure_ = totals.virial_trace / (3.0 * cell_.volume());
-  time_ += dt_;
-  if (phase_ == SimulationPhase::Shear) strain_ += cell_.shear_rate() * dt_;
-  ++steps_;
-  return totals;
-}
 
 }  // namespace granheat

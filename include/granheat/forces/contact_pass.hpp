@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -46,6 +47,19 @@ struct ContactRecord {
 struct NoObserver {
   void operator()(const ContactRecord&) const {}
 };
+
+// Several observers in one pass.
+template <class... Observers>
+struct ObserverSet {
+  std::tuple<Observers&...> observers;
+  void operator()(const ContactRecord& c) {
+    std::apply([&c](auto&... o) { (o(c), ...); }, observers);
+  }
+};
+template <class... Observers>
+ObserverSet<Observers...> observe_all(Observers&... o) {
+  return ObserverSet<Observers...>{std::tuple<Observers&...>(o...)};
+}
 
 struct ContactPassTotals {
   Real virial_yy = 0.0;     // sum_c F_y r_y (V sigma_yy of the contacts)

@@ -10,11 +10,16 @@
 //   - records the conducting network (chunks concatenated in thread order,
 //     so the network is the one a serial pass records),
 //   - deposits half of each contact's dissipated energy on each grain
-//     (shear heating).
-// Measurements (ContactSums, ContactRecorder) use the serial
-// compute_contact_forces with observers instead.
+//     (shear heating),
+//   - shows each thread's contacts to that thread's own observer
+//     (run_observed: the measurements, merged by the caller in thread order).
+#include <omp.h>
+
+#include <algorithm>
+#include <string>
 #include <vector>
 
+#include "granheat/core/error.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/thermal/thermal_network.hpp"
 
@@ -41,12 +46,83 @@ struct ThreadedPassRequest {
 // 1e5 3 % faster on a quiet host and 10-15 % under memory load.
 inline constexpr std::size_t kPrefetchRowsFromGrains = 30000;
 
+namespace detail {
+
+// What every thread's chunk records besides its sums: the network and the
+// heat deposit (into the thread's own arrays). Alone, it never needs the
+// stored elastic energy (ContactRecord::elastic_energy stays 0).
+struct SinkObserver {
+  static constexpr bool skips_elastic_energy = true;
+  ThermalNetwork* network = nullptr;
+  Real* deposit = nullptr;
+  [[nodiscard]] bool active() const { return network != nullptr || deposit != nullptr; }
+  void operator()(const ContactRecord& c) const {
+    if (network) network->push_back(c.i, c.j, c.conductance, c.branch);
+    if (deposit) {
+      deposit[c.i] += 0.5 * c.dissipated;
+      deposit[c.j] += 0.5 * c.dissipated;
+    }
+  }
+};
+
+// contact_range with the model's rolling / twisting and the number of fused
+// temperature fields (the length of the heat rows) as compile-time constants.
+template <std::size_t Fields, class Observer>
+ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
+                                    Observer& observe) {
+  if (model.use_rolling && model.use_twisting)
+    return contact_range<true, true, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  if (model.use_rolling)
+    return contact_range<true, false, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  if (model.use_twisting)
+    return contact_range<false, true, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  return contact_range<false, false, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+}
+
+template <class Observer>
+ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
+                                    Observer& observe) {
+  static_assert(kMaxFusedFields == 3);
+  switch (heat.fields) {
+    case 0: return contact_range_for<0>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+    case 1: return contact_range_for<1>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+    case 2: return contact_range_for<2>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+    default: return contact_range_for<3>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  }
+}
+
+}  // namespace detail
+
 class ThreadedContactPass {
  public:
   // Zeroes (unless request.forces_zeroed) and accumulates p.force and p.torque; advances the contact
   // history by one step of length dt.
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
                         Real dt, const ThreadedPassRequest& request);
+
+  // The same pass, with every contact of thread t's chunk also shown to
+  // observers[t] (at least request.threads of them), in pair order. The
+  // chunks are contiguous and in pair order, so observers[0], then [1], ...
+  // together saw the contacts in the order of a serial pass: the caller
+  // merges them in that order (deterministic for a given thread count).
+  template <class Observer>
+  ContactPassTotals run_observed(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                 const ContactModel& model, Real dt, const ThreadedPassRequest& request,
+                                 std::vector<Observer>& observers) {
+    if (observers.size() < static_cast<std::size_t>(std::max(1, request.threads)))
+      throw Error("ThreadedContactPass::run_observed: " + std::to_string(observers.size()) + " observers for " +
+                  std::to_string(request.threads) + " threads");
+    return run_chunks(p, table, request,
+                      [&](int t, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
+                        auto both = observe_all(sink, observers[static_cast<std::size_t>(t)]);
+                        return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
+                                                         request.prefetch_rows, both);
+                      });
+  }
 
  private:
   struct Scratch {
@@ -58,6 +134,115 @@ class ThreadedContactPass {
     bool clean = false;   // every sum above is zero (the reduction zeroes what it added)
   };
   std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
+
+  // The chunks, their sinks and the reduction; range(t, begin, end, out,
+  // sink) runs the contact pass over pairs [begin, end) into out, with
+  // sink recording the network and the deposit, and returns its totals.
+  template <class Range>
+  ContactPassTotals run_chunks(Particles& p, const ContactTable& table, const ThreadedPassRequest& request,
+                               Range&& range);
 };
+
+template <class Range>
+ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTable& table,
+                                                  const ThreadedPassRequest& request, Range&& range) {
+  const std::size_t n = p.size(), pairs = table.size();
+  const int threads = std::max(1, request.threads);
+  const ConductionInPass& heat = request.conduction;
+  const bool conduct = heat.fields > 0;
+  if (heat.fields > detail::kMaxFusedFields)
+    throw Error("fused conduction of " + std::to_string(heat.fields) + " temperature fields (at most " +
+                std::to_string(detail::kMaxFusedFields) + ")");
+  const std::size_t stride = heat_sums_stride(heat.fields);
+  if (request.network) request.network->clear();
+  if (scratch_.size() != static_cast<std::size_t>(threads)) scratch_.resize(static_cast<std::size_t>(threads));
+
+  auto chunk = [&](int t) -> std::pair<std::size_t, std::size_t> {
+    const auto T = static_cast<std::size_t>(threads), k = static_cast<std::size_t>(t);
+    return {pairs * k / T, pairs * (k + 1) / T};
+  };
+  auto run_thread = [&](int t) {
+    Scratch& s = scratch_[static_cast<std::size_t>(t)];
+    PassSinks out;
+    detail::SinkObserver sink;
+    if (t == 0) {  // (the others do not touch these arrays before the barrier)
+      if (!request.forces_zeroed) {
+        std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
+        std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+      }
+      if (conduct) request.heat_sums->assign(stride * n, 0.0);
+      out = {p.force.data(), p.torque.data(), conduct ? request.heat_sums->data() : nullptr};
+      sink = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};
+    } else {
+      // The pairs are sorted by i < j: this chunk touches no grain below its
+      // first pair's i, so only [low, n) is added below (and zeroed again
+      // there, so that the sums start from zero at the next pass without a
+      // pass of their own).
+      const auto [begin, end] = chunk(t);
+      s.low = begin < end ? static_cast<std::size_t>(table.first[begin]) : n;
+      if (!s.clean) {  // first use, or a pass that did not finish
+        s.force.clear();
+        s.torque.clear();
+        s.heat_sums.clear();
+        s.deposit.clear();
+      }
+      s.clean = false;
+      if (s.force.size() != n) {
+        s.force.assign(n, Vec3::Zero());
+        s.torque.assign(n, Vec3::Zero());
+      }
+      if (conduct && s.heat_sums.size() != stride * n) s.heat_sums.assign(stride * n, 0.0);
+      if (request.heat_deposit && s.deposit.size() != n) s.deposit.assign(n, 0.0);
+      s.network.clear();
+      out = {s.force.data(), s.torque.data(), conduct ? s.heat_sums.data() : nullptr};
+      sink = {request.network ? &s.network : nullptr, request.heat_deposit ? s.deposit.data() : nullptr};
+    }
+    const auto [begin, end] = chunk(t);
+    s.totals = range(t, begin, end, out, sink);
+  };
+
+  if (threads == 1) {
+    run_thread(0);
+    return scratch_[0].totals;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    // Every chunk runs even if OpenMP gave fewer threads than asked for.
+    const int team = omp_get_num_threads();
+    for (int t = omp_get_thread_num(); t < threads; t += team) run_thread(t);
+#pragma omp barrier
+    // Add the other threads' sums in thread order, grain by grain.
+    std::size_t low = n;
+    for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) low = std::min(low, scratch_[k].low);
+#pragma omp for schedule(static)
+    for (std::size_t i = low; i < n; ++i) {
+      for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
+        Scratch& s = scratch_[k];
+        if (i < s.low) continue;  // untouched by chunk k
+        p.force[i] += s.force[i];
+        p.torque[i] += s.torque[i];
+        s.force[i].setZero();
+        s.torque[i].setZero();
+        if (conduct) {
+          for (std::size_t c = stride * i; c < stride * (i + 1); ++c) {
+            (*request.heat_sums)[c] += s.heat_sums[c];
+            s.heat_sums[c] = 0.0;
+          }
+        }
+        if (request.heat_deposit) {
+          (*request.heat_deposit)[i] += s.deposit[i];
+          s.deposit[i] = 0.0;
+        }
+      }
+    }
+  }
+  ContactPassTotals totals = scratch_[0].totals;
+  for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
+    scratch_[k].clean = true;  // zero again up to the grains below low, which the chunk did not touch
+    totals += scratch_[k].totals;
+    if (request.network) request.network->append(scratch_[k].network);
+  }
+  return totals;
+}
 
 }  // namespace granheat

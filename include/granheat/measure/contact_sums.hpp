@@ -3,7 +3,11 @@
 // contact pass (no second pass over the contacts):
 //   V sigma^n = sum_c Fn_c (x) r_c,  V sigma^t = sum_c Ft_c (x) r_c   (eq. 9)
 //   V k_sum   = sum_c H_c r_c (x) r_c                                  (eq. 8)
-// plus the contacts per grain (for Z and rattlers).
+// plus the pairs in contact (for Z and rattlers). Each observer here can
+// also take in (append) what another one saw of the contacts that follow
+// its own: a threaded pass gives each thread its own and merges them in
+// thread order (ThreadedContactPass::run_observed).
+#include <utility>
 #include <vector>
 
 #include "granheat/forces/contact_pass.hpp"
@@ -16,10 +20,7 @@ struct ContactSums {
   Mat3 conductance_sum = Mat3::Zero();        // V k_sum
   Real elastic_energy = 0.0;
   Real dissipated = 0.0;
-  std::vector<Index> contacts_per_grain;
   std::vector<std::pair<Index, Index>> pairs;  // pairs in contact (for the rattler rule)
-
-  explicit ContactSums(std::size_t grains) : contacts_per_grain(grains, 0) {}
 
   void operator()(const ContactRecord& c) {
     normal_stress_sum += c.normal_force * c.branch.transpose();
@@ -27,9 +28,41 @@ struct ContactSums {
     conductance_sum += c.conductance * c.branch * c.branch.transpose();
     elastic_energy += c.elastic_energy;
     dissipated += c.dissipated;
-    ++contacts_per_grain[c.i];
-    ++contacts_per_grain[c.j];
     pairs.emplace_back(c.i, c.j);
+  }
+  void append(const ContactSums& later) {
+    normal_stress_sum += later.normal_stress_sum;
+    tangential_stress_sum += later.tangential_stress_sum;
+    conductance_sum += later.conductance_sum;
+    elastic_energy += later.elastic_energy;
+    dissipated += later.dissipated;
+    pairs.insert(pairs.end(), later.pairs.begin(), later.pairs.end());
+  }
+  // Back to no contacts, the memory kept.
+  void clear() {
+    const Mat3 zero = Mat3::Zero();
+    normal_stress_sum = tangential_stress_sum = conductance_sum = zero;
+    elastic_energy = dissipated = 0.0;
+    pairs.clear();
+  }
+};
+
+// The largest overlap relative to the pair diameter in a contact pass (the
+// blow-up check of Simulation::step_and_measure), and its pair: the first
+// such pair in pair order.
+struct OverlapWatch {
+  Real max_ratio = 0.0;
+  Index i = -1, j = -1;
+  void operator()(const ContactRecord& c) {
+    const Real ratio = c.overlap / (c.contact_radius * c.contact_radius / c.overlap);  // a^2 = d_ij dn
+    if (ratio > max_ratio) {
+      max_ratio = ratio;
+      i = c.i;
+      j = c.j;
+    }
+  }
+  void append(const OverlapWatch& later) {
+    if (later.max_ratio > max_ratio) *this = later;
   }
 };
 
@@ -46,19 +79,50 @@ struct ContactRecorder {
     tangential_force.push_back(c.tangential_force);
     contact_radius.push_back(c.contact_radius);
   }
-};
-
-// Several observers in one pass.
-template <class... Observers>
-struct ObserverSet {
-  std::tuple<Observers&...> observers;
-  void operator()(const ContactRecord& c) {
-    std::apply([&c](auto&... o) { (o(c), ...); }, observers);
+  void append(const ContactRecorder& later) {
+    auto add = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
+    add(first, later.first);
+    add(second, later.second);
+    add(branch, later.branch);
+    add(normal_force, later.normal_force);
+    add(tangential_force, later.tangential_force);
+    add(contact_radius, later.contact_radius);
+  }
+  void clear() {
+    first.clear();
+    second.clear();
+    branch.clear();
+    normal_force.clear();
+    tangential_force.clear();
+    contact_radius.clear();
   }
 };
-template <class... Observers>
-ObserverSet<Observers...> observe_all(Observers&... o) {
-  return ObserverSet<Observers...>{std::tuple<Observers&...>(o...)};
-}
+
+// What a measured step observes of one thread's contacts: the sums, the
+// largest overlap and, for a snapshot, the contacts themselves.
+struct PassMeasurement {
+  ContactSums sums;
+  OverlapWatch overlap;
+  ContactRecorder contacts;
+  bool record_contacts = false;
+
+  void operator()(const ContactRecord& c) {
+    sums(c);
+    overlap(c);
+    if (record_contacts) contacts(c);
+  }
+  void append(const PassMeasurement& later) {
+    sums.append(later.sums);
+    overlap.append(later.overlap);
+    contacts.append(later.contacts);
+  }
+  // Ready for a new pass (recording the contacts or not), the memory kept.
+  void clear(bool record) {
+    sums.clear();
+    overlap = OverlapWatch{};
+    contacts.clear();
+    record_contacts = record;
+  }
+};
 
 }  // namespace granheat

@@ -32,8 +32,10 @@ struct ThermalMeasurement {
   std::vector<Real> profile;  // mean temperature (field 0) in output.profile_bins bins along y (NaN: empty bin)
 };
 
-// Fluxes of every field over the network of the last contact pass.
+// Fluxes of every field over the network of the last contact pass; the sums
+// over contacts and grains on `threads` OpenMP threads (parallel_sum: the
+// same result on every run with a thread count, the serial one up to round-off).
 ThermalMeasurement measure_heat_flux(const ThermalState& state, const ThermalNetwork& network, const Particles& p,
-                                     const LeesEdwardsCell& cell);
+                                     const LeesEdwardsCell& cell, int threads = 1);
 
 }  // namespace granheat

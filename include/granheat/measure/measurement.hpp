@@ -39,9 +39,11 @@ constexpr Index kRattlerContacts = 2;
 // Coordination of the non-rattlers and their number (iterative rule above).
 std::pair<Real, Real> nonrattler_coordination(std::size_t grains, const std::vector<std::pair<Index, Index>>& pairs);
 
-Mat3 kinetic_stress(const Particles& p, const LeesEdwardsCell& cell);
+// The grain sums run on `threads` OpenMP threads (parallel_sum: the same
+// result on every run with a thread count, the serial one up to round-off).
+Mat3 kinetic_stress(const Particles& p, const LeesEdwardsCell& cell, int threads = 1);
 
 Measurement measure_state(const Particles& p, const LeesEdwardsCell& cell, const ContactSums& sums, Real time,
-                          Real strain);
+                          Real strain, int threads = 1);
 
 }  // namespace granheat
