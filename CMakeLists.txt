@@ -244,13 +244,17 @@ endif()
 # ---------------------------------------------------------------------------
 # Benchmarks (owned by bench; see docs/bench.md)
 # granheat_bench: granheat on the peers' common DEM problem, one variant per
-# call; bench/run.sh runs it side by side with LAMMPS and LIGGGHTS. Built by
-# default (Release is the default build type).
+# call; bench/run.sh runs it side by side with LAMMPS and LIGGGHTS (and
+# granheat_host_probe, the cores' speed). Built by default (Release is the
+# default build type).
 # ---------------------------------------------------------------------------
 option(GRANHEAT_BENCH "Build the benchmark executable granheat_bench" ON)
 if(GRANHEAT_BENCH)
   add_executable(granheat_bench ${PROJECT_SOURCE_DIR}/bench/granheat_bench.cpp)
   target_link_libraries(granheat_bench PRIVATE granheat_core CLI11::CLI11)
   target_compile_options(granheat_bench PRIVATE ${GRANHEAT_WARNINGS})
+  # granheat_host_probe: the core's speed right now (contention by other guests).
+  add_executable(granheat_host_probe ${PROJECT_SOURCE_DIR}/bench/host_probe.cpp)
+  target_compile_options(granheat_host_probe PRIVATE ${GRANHEAT_WARNINGS})
 endif()
 # --------------------------- end of benchmarks block -----------------------

@@ -105,8 +105,8 @@ build() {
     log "configuring $BUILD_DIR (Release)"
     cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
   fi
-  log "building granheat_bench (Release) in $BUILD_DIR"
-  if ! cmake --build "$BUILD_DIR" --target granheat_bench -j "$(nproc)" >"$LOGDIR/build.log" 2>&1; then
+  log "building granheat_bench and granheat_host_probe (Release) in $BUILD_DIR"
+  if ! cmake --build "$BUILD_DIR" --target granheat_bench granheat_host_probe -j "$(nproc)" >"$LOGDIR/build.log" 2>&1; then
     if [[ -x $BENCH ]]; then
       log "WARNING: the build failed (see $LOGDIR/build.log; someone mid-edit?); using the existing $BENCH"
     else
@@ -149,6 +149,17 @@ if [[ ! -f $DATA ]]; then
 fi
 
 # ------------------------------------------------------------------ environment
+# The cores' speed right now (granheat_host_probe: ns per dependent add, min / max
+# of 5; about 0.34 on an idle core of this VM, more when other guests take cycles).
+PROBE=$BUILD_DIR/granheat_host_probe
+host_probe() {
+  if [[ ! -x $PROBE ]]; then echo "n/a (no $PROBE)"; return; fi
+  local k out=""
+  for ((k = 0; k < $(nproc); ++k)); do
+    out+="core $k $(taskset -c "$k" "$PROBE" 5 2>/dev/null | sed 's/ns_per_add_min=\([^ ]*\) ns_per_add_max=\(.*\)/\1 - \2 ns/')  "
+  done
+  echo "${out% } (ns per dependent add, min - max of 5; ~0.34 on an idle core of this VM)"
+}
 {
   echo "date: $(date -Iseconds)"
   echo "host: $(hostname)  cores: $(nproc)  cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
@@ -160,6 +171,7 @@ fi
   command -v liggghts >/dev/null && echo "liggghts: $(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo '?')"
   echo "reps $REPS, timed steps $NSTEPS, threads/ranks: $THREADS"
   echo "uptime at start: $(uptime)"
+  echo "host probe at start: $(host_probe)"
 } >"$ENV_FILE"
 cat "$ENV_FILE" >&2
 
@@ -319,6 +331,7 @@ for rep in $(seq 1 "$REPS"); do
   fi
 done
 echo "uptime at end: $(uptime)" >>"$ENV_FILE"
+echo "host probe at end: $(host_probe)" >>"$ENV_FILE"
 
 # ------------------------------------------------------------------ report
 $PYTHON "$ROOT/bench/summarize.py" "$RAW" "$RESULTS/${TAG}.csv" "$ENV_FILE" "$REPS" | tee "$RESULTS/${TAG}.md"
