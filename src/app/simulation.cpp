@@ -211,8 +211,7 @@ void Simulation::finish_thermal_step(Real dt, bool stepped) {
   // the peculiar velocities v'_i (the fused step forms them on the fly).
   if (!stepped) {
     parallel_for(particles_.size(), threads_, [&](std::size_t i) {
-      peculiar_velocity_[i] = particles_.velocity[i];
-      peculiar_velocity_[i].x() -= cell_.streaming_velocity(particles_.position[i].y());
+      peculiar_velocity_[i] = cell_.peculiar_velocity(particles_.velocity[i], particles_.position[i]);
     });
     thermal_integrator_->advance(thermal_, thermal_network(), particles_.position, peculiar_velocity_, dt);
   }

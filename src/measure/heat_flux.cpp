@@ -25,10 +25,9 @@ ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork
     // (C_i theta_i v'_i, T_i) summed over the grains.
     const Eigen::Vector4d grain_sums =
         parallel_sum(n, threads, Eigen::Vector4d(Eigen::Vector4d::Zero()), [&](std::size_t i) -> Eigen::Vector4d {
-          Vec3 v = p.velocity[i];
-          v.x() -= cell.streaming_velocity(p.position[i].y());
           Eigen::Vector4d sum;
-          sum << s.capacity[i] * th[i] * v, s.temperature(f, i, p.position[i]);
+          sum << s.capacity[i] * th[i] * cell.peculiar_velocity(p.velocity[i], p.position[i]),
+              s.temperature(f, i, p.position[i]);
           return sum;
         });
     Vec3 q_adv = grain_sums.head<3>();

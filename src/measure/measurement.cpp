@@ -34,20 +34,9 @@ std::pair<Real, Real> nonrattler_coordination(std::size_t grains, const std::vec
   return {z, static_cast<Real>(kept)};
 }
 
-namespace {
-
-// v'_i: grain i's velocity less the mean shear flow.
-Vec3 peculiar_velocity(const Particles& p, const LeesEdwardsCell& cell, std::size_t i) {
-  Vec3 v = p.velocity[i];
-  v.x() -= cell.streaming_velocity(p.position[i].y());
-  return v;
-}
-
-}  // namespace
-
 Mat3 kinetic_stress(const Particles& p, const LeesEdwardsCell& cell, int threads) {
   const Mat3 s = parallel_sum(p.size(), threads, Mat3(Mat3::Zero()), [&](std::size_t i) -> Mat3 {
-    const Vec3 v = peculiar_velocity(p, cell, i);
+    const Vec3 v = cell.peculiar_velocity(p.velocity[i], p.position[i]);
     return p.mass[i] * v * v.transpose();
   });
   return s / cell.volume();
@@ -69,7 +58,7 @@ Measurement measure_state(const Particles& p, const LeesEdwardsCell& cell, const
   m.coordination_nonrattler = z_nr;
   m.rattler_fraction = 1.0 - kept / n;
   m.kinetic_energy = parallel_sum(p.size(), threads, Real(0.0), [&](std::size_t i) {
-    return 0.5 * p.mass[i] * peculiar_velocity(p, cell, i).squaredNorm() +
+    return 0.5 * p.mass[i] * cell.peculiar_velocity(p.velocity[i], p.position[i]).squaredNorm() +
            0.5 * p.inertia[i] * p.angular_velocity[i].squaredNorm();
   });
   m.elastic_energy = sums.elastic_energy;

@@ -94,6 +94,12 @@ class LeesEdwardsCell {
   // Mean shear flow gamma_dot (y - Ly/2) e_x: zero mean momentum, and the
   // reference for the kinetic stress v' = v - streaming velocity.
   [[nodiscard]] Real streaming_velocity(Real y) const { return shear_rate_ * (y - 0.5 * length_.y()); }
+  // v' = v - streaming_velocity(x_y) e_x of a grain at x moving at v.
+  [[nodiscard]] Vec3 peculiar_velocity(const Vec3& v, const Vec3& x) const {
+    Vec3 peculiar = v;
+    peculiar.x() -= streaming_velocity(x.y());
+    return peculiar;
+  }
 
   // Bring a grain back into [0, L) in every direction; crossing the y
   // boundary shifts x by the offset and v_x by the velocity jump.

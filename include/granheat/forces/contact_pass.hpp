@@ -434,16 +434,34 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   return totals;
 }
 
-template <bool Rolling, bool Twisting, class Observer>
-ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
-                               const ContactModel& model, Real dt, Observer& observe) {
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.force[i].setZero();
-    p.torque[i].setZero();
+// contact_range with the model's rolling / twisting and the number of fused
+// temperature fields (the length of the heat rows) as compile-time constants.
+template <std::size_t Fields, class Observer>
+ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
+                                    Observer& observe) {
+  if (model.use_rolling && model.use_twisting)
+    return contact_range<true, true, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  if (model.use_rolling)
+    return contact_range<true, false, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  if (model.use_twisting)
+    return contact_range<false, true, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+  return contact_range<false, false, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+}
+
+template <class Observer>
+ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
+                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
+                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
+                                    Observer& observe) {
+  static_assert(kMaxFusedFields == 3);
+  switch (heat.fields) {
+    case 0: return contact_range_for<0>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+    case 1: return contact_range_for<1>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+    case 2: return contact_range_for<2>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
+    default: return contact_range_for<3>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
   }
-  const PassSinks out{p.force.data(), p.torque.data(), nullptr};
-  return contact_range<Rolling, Twisting, 0>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{}, false,
-                                             observe);
 }
 
 }  // namespace detail
@@ -453,11 +471,11 @@ ContactPassTotals contact_pass(Particles& p, const LeesEdwardsCell& cell, Contac
 template <class Observer = NoObserver>
 ContactPassTotals compute_contact_forces(Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                          const ContactModel& model, Real dt, Observer&& observe = {}) {
-  if (model.use_rolling && model.use_twisting)
-    return detail::contact_pass<true, true>(p, cell, table, model, dt, observe);
-  if (model.use_rolling) return detail::contact_pass<true, false>(p, cell, table, model, dt, observe);
-  if (model.use_twisting) return detail::contact_pass<false, true>(p, cell, table, model, dt, observe);
-  return detail::contact_pass<false, false>(p, cell, table, model, dt, observe);
+  std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
+  std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+  const PassSinks out{p.force.data(), p.torque.data(), nullptr};
+  return detail::contact_range_for<0>(p, cell, table, model, dt, 0, table.size(), out, ConductionInPass{}, false,
+                                      observe);
 }
 
 }  // namespace granheat

@@ -65,36 +65,6 @@ struct SinkObserver {
   }
 };
 
-// contact_range with the model's rolling / twisting and the number of fused
-// temperature fields (the length of the heat rows) as compile-time constants.
-template <std::size_t Fields, class Observer>
-ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
-                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
-                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
-                                    Observer& observe) {
-  if (model.use_rolling && model.use_twisting)
-    return contact_range<true, true, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-  if (model.use_rolling)
-    return contact_range<true, false, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-  if (model.use_twisting)
-    return contact_range<false, true, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-  return contact_range<false, false, Fields>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-}
-
-template <class Observer>
-ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
-                                    const ContactModel& model, Real dt, std::size_t begin, std::size_t end,
-                                    const PassSinks& out, const ConductionInPass& heat, bool prefetch,
-                                    Observer& observe) {
-  static_assert(kMaxFusedFields == 3);
-  switch (heat.fields) {
-    case 0: return contact_range_for<0>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-    case 1: return contact_range_for<1>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-    case 2: return contact_range_for<2>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-    default: return contact_range_for<3>(p, cell, table, model, dt, begin, end, out, heat, prefetch, observe);
-  }
-}
-
 }  // namespace detail
 
 class ThreadedContactPass {
