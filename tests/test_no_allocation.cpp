@@ -1,10 +1,11 @@
 // No heap allocation in the step loop: a time step reuses every buffer,
 // and so do the neighbour-list rebuilds and the spatial sorts once the
 // buffers have their size; with the thermal model on
-// or off, the fused explicit conduction, the network path or CVODE with its
-// matrix-free SPGMR, on one thread or several. The test binary counts every
-// operator new. (Not covered: CVODE with KLU, which assembles its sparse
-// Jacobian with Eigen's setFromTriplets at every solve.)
+// or off, the fused explicit conduction, the network path or CVODE (its
+// matrix-free SPGMR, or KLU on the Jacobian it assembles into buffers it
+// keeps), on one thread or several. The test binary counts every operator
+// new (not the C library's malloc: KLU's own storage for a new sparsity
+// pattern is not counted).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -103,8 +104,10 @@ INSTANTIATE_TEST_SUITE_P(
         // the network recorded in the pass, integrated on it (explicit, sub-cycled)
         StepCase{"network_path",
                  {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.substeps=3", "numerics.threads=2"}},
-        StepCase{"cvode_gmres",
-                 {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.integrator=\"cvode\""}}),
+        StepCase{"cvode_gmres", {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.integrator=\"cvode\""}},
+        StepCase{"cvode_klu",
+                 {"thermal.enabled=true", "thermal.gradient=[0, 1, 0]", "thermal.integrator=\"cvode\"",
+                  "thermal.linear_solver=\"klu\""}}),
     [](const ::testing::TestParamInfo<StepCase>& info) { return std::string(info.param.name); });
 
 // A spatial sort (numerics.sort_every, Simulation::sort_grains) permutes

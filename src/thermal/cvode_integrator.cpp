@@ -15,7 +15,6 @@
 #include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
-#include <Eigen/SparseCore>
 #include <algorithm>
 #include <string>
 
@@ -28,6 +27,14 @@ namespace {
 
 void check(int flag, const char* what) {
   if (flag < 0) throw NumericalError(std::string("CVODE: ") + what + " failed with flag " + std::to_string(flag));
+}
+
+// v.resize(size), growing with room (a quarter more) so that a network that
+// gains a few contacts does not reallocate at every call.
+template <class T>
+void resize_with_room(std::vector<T>& v, std::size_t size) {
+  if (size > v.capacity()) v.reserve(size + size / 4);
+  v.resize(size);
 }
 
 }  // namespace
@@ -51,7 +58,14 @@ struct CvodeThermalIntegrator::Impl {
   // J v = -C^-1 (L + h) v and the preconditioner 1 + gamma diag need no
   // matrix; klu: the sums sum_c H_c + h_i of the assembly.
   std::vector<Real> diagonal;
-  Eigen::SparseMatrix<Real, Eigen::RowMajor, sunindextype> csr;
+  // klu: J in CSR (rows and columns f * N + i), assembled into buffers that
+  // keep their size (Eigen's setFromTriplets allocates at every call).
+  struct Csr {
+    std::vector<sunindextype> row_start, column;
+    std::vector<Real> value;
+  };
+  Csr csr, block;                    // block: one field's (J is block diagonal, the blocks equal)
+  std::vector<sunindextype> cursor;  // the assembly's next place per row
 
   ~Impl() {
     if (cvode) CVodeFree(&cvode);
@@ -72,12 +86,12 @@ struct CvodeThermalIntegrator::Impl {
 
   static int jac(realtype, N_Vector, N_Vector, SUNMatrix j, void* user, N_Vector, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user);
-    const auto& a = self->csr;
-    const sunindextype nnz = a.nonZeros();
-    if (SM_NNZ_S(j) < nnz) return -1;
-    std::copy(a.outerIndexPtr(), a.outerIndexPtr() + a.rows() + 1, SM_INDEXPTRS_S(j));
-    std::copy(a.innerIndexPtr(), a.innerIndexPtr() + nnz, SM_INDEXVALS_S(j));
-    std::copy(a.valuePtr(), a.valuePtr() + nnz, SM_DATA_S(j));
+    const Csr& a = self->csr;
+    const auto nnz = static_cast<sunindextype>(a.column.size());
+    if (SM_NNZ_S(j) < nnz || SM_ROWS_S(j) + 1 != static_cast<sunindextype>(a.row_start.size())) return -1;
+    std::copy(a.row_start.begin(), a.row_start.end(), SM_INDEXPTRS_S(j));
+    std::copy(a.column.begin(), a.column.end(), SM_INDEXVALS_S(j));
+    std::copy(a.value.begin(), a.value.end(), SM_DATA_S(j));
     return 0;
   }
 
@@ -125,28 +139,83 @@ struct CvodeThermalIntegrator::Impl {
     for (std::size_t i = 0; i < s.grains; ++i) diagonal[i] = s.fixed[i] ? 0.0 : diagonal[i] / s.capacity[i];
   }
 
-  // J = -C^-1 (L + h), block diagonal over the fields; fixed grains: zero rows.
+  // J = -C^-1 (L + h), block diagonal over the fields; fixed grains: zero
+  // rows (their diagonal entry kept, 0). Each row's columns in increasing
+  // order, the entries of two contacts between the same grains summed.
   void assemble_jacobian() {
     const ThermalState& s = *state;
-    const std::size_t n = s.grains;
-    std::vector<Eigen::Triplet<Real, sunindextype>> t;
-    t.reserve(s.fields() * (4 * network->size() + n));
-    static_cast<void>(explicit_stable_step(s, *network, diagonal));  // the sums sum_c H_c + h_i
-    for (std::size_t f = 0; f < s.fields(); ++f) {
-      const auto off = static_cast<sunindextype>(f * n);
-      for (std::size_t c = 0; c < network->size(); ++c) {
-        const sunindextype i = network->first[c], j = network->second[c];
-        const Real h = network->conductance[c];
-        if (!s.fixed[i]) t.emplace_back(off + i, off + j, h / s.capacity[i]);
-        if (!s.fixed[j]) t.emplace_back(off + j, off + i, h / s.capacity[j]);
-      }
-      for (std::size_t i = 0; i < n; ++i)
-        t.emplace_back(off + static_cast<sunindextype>(i), off + static_cast<sunindextype>(i),
-                       s.fixed[i] ? 0.0 : -diagonal[i] / s.capacity[i]);
+    const ThermalNetwork& net = *network;
+    const std::size_t n = s.grains, fields = s.fields();
+    static_cast<void>(explicit_stable_step(s, net, diagonal));  // the sums sum_c H_c + h_i
+    // One field's block: counts per row, their prefix sums, then the entries.
+    std::vector<sunindextype>& start = block.row_start;
+    resize_with_room(start, n + 1);
+    std::fill(start.begin(), start.end(), 0);
+    for (std::size_t c = 0; c < net.size(); ++c) {
+      if (!s.fixed[net.first[c]]) ++start[static_cast<std::size_t>(net.first[c]) + 1];
+      if (!s.fixed[net.second[c]]) ++start[static_cast<std::size_t>(net.second[c]) + 1];
     }
-    csr.resize(size, size);
-    csr.setFromTriplets(t.begin(), t.end());
-    csr.makeCompressed();
+    for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i] + 1;  // + the diagonal
+    resize_with_room(block.column, static_cast<std::size_t>(start[n]));
+    resize_with_room(block.value, static_cast<std::size_t>(start[n]));
+    resize_with_room(cursor, n);
+    std::copy(start.begin(), start.end() - 1, cursor.begin());
+    auto put = [&](std::size_t row, sunindextype column, Real value) {
+      const auto at = static_cast<std::size_t>(cursor[row]++);
+      block.column[at] = column;
+      block.value[at] = value;
+    };
+    for (std::size_t i = 0; i < n; ++i)
+      put(i, static_cast<sunindextype>(i), s.fixed[i] ? 0.0 : -diagonal[i] / s.capacity[i]);
+    for (std::size_t c = 0; c < net.size(); ++c) {
+      const Index i = net.first[c], j = net.second[c];
+      const Real h = net.conductance[c];
+      if (!s.fixed[i]) put(static_cast<std::size_t>(i), j, h / s.capacity[i]);
+      if (!s.fixed[j]) put(static_cast<std::size_t>(j), i, h / s.capacity[j]);
+    }
+    // Sort each row (a few entries: insertion) and merge repeated columns,
+    // compacting the rows in place.
+    sunindextype out = 0, begin = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const sunindextype end = start[i + 1];
+      for (sunindextype k = begin + 1; k < end; ++k) {
+        const sunindextype column = block.column[k];
+        const Real value = block.value[k];
+        sunindextype m = k;
+        for (; m > begin && block.column[m - 1] > column; --m) {
+          block.column[m] = block.column[m - 1];
+          block.value[m] = block.value[m - 1];
+        }
+        block.column[m] = column;
+        block.value[m] = value;
+      }
+      start[i] = out;
+      for (sunindextype k = begin; k < end; ++k) {
+        if (out > start[i] && block.column[out - 1] == block.column[k]) {
+          block.value[out - 1] += block.value[k];
+        } else {
+          block.column[out] = block.column[k];
+          block.value[out] = block.value[k];
+          ++out;
+        }
+      }
+      begin = end;
+    }
+    start[n] = out;
+    // The fields' blocks along the diagonal.
+    const auto nnz = static_cast<std::size_t>(out);
+    resize_with_room(csr.row_start, fields * n + 1);
+    resize_with_room(csr.column, fields * nnz);
+    resize_with_room(csr.value, fields * nnz);
+    for (std::size_t f = 0; f < fields; ++f) {
+      const auto row_offset = static_cast<sunindextype>(f * nnz), column_offset = static_cast<sunindextype>(f * n);
+      for (std::size_t i = 0; i < n; ++i) csr.row_start[f * n + i] = row_offset + start[i];
+      for (std::size_t k = 0; k < nnz; ++k) {
+        csr.column[f * nnz + k] = column_offset + block.column[k];
+        csr.value[f * nnz + k] = block.value[k];
+      }
+    }
+    csr.row_start[fields * n] = static_cast<sunindextype>(fields * nnz);
   }
 
   void ensure(ThermalState& s) {
@@ -229,7 +298,7 @@ void CvodeThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& net,
     m.ensure_gmres();
   } else {
     m.assemble_jacobian();
-    m.ensure_linear_solver(m.csr.nonZeros());
+    m.ensure_linear_solver(static_cast<sunindextype>(m.csr.column.size()));
   }
   check(CVodeReInit(m.cvode, 0.0, m.y), "CVodeReInit");
   check(CVodeSetStopTime(m.cvode, dt), "CVodeSetStopTime");
