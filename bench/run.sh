@@ -82,12 +82,16 @@ TAG=peers
 if [[ $QUICK -eq 1 ]]; then
   REPS=1; NSTEPS=300; WARMUP=100; TAG=peers_quick
 fi
-# Timed / warm-up steps of the scaling sizes (1e5 grains: keep it short).
+# Timed / warm-up steps of the scaling sizes (1e5 grains: fewer timed steps).
+# The same 500 warm-up steps at every size: the first few hundred steps
+# after loading rebuild the list about every 100 steps, against every
+# 300-500 later, so a shorter warm-up at 1e5 alone would time it in that
+# transient (3 builds in 300 steps after 100, 1 after 500).
 scaling_steps() {
   if [[ $QUICK -eq 1 ]]; then
     case $1 in 1000) echo "500 100" ;; 10000) echo "100 50" ;; *) echo "20 10" ;; esac
   else
-    case $1 in 1000) echo "5000 500" ;; 10000) echo "1000 500" ;; *) echo "300 100" ;; esac
+    case $1 in 1000) echo "5000 500" ;; 10000) echo "1000 500" ;; *) echo "300 500" ;; esac
   fi
 }
 
