@@ -95,7 +95,7 @@ class ThreadedContactPass {
   }
 
  private:
-  struct Scratch {
+  struct alignas(64) Scratch {  // (on cache lines of its own: no false sharing between the threads)
     std::vector<Vec3> force, torque;
     std::vector<Real> heat_sums, deposit;
     ThermalNetwork network;

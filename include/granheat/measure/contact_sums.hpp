@@ -99,8 +99,11 @@ struct ContactRecorder {
 };
 
 // What a measured step observes of one thread's contacts: the sums, the
-// largest overlap and, for a snapshot, the contacts themselves.
-struct PassMeasurement {
+// largest overlap and, for a snapshot, the contacts themselves. On cache
+// lines of its own: each thread updates its own at every contact, and one
+// thread's sums on the line that holds the next one's would bounce between
+// the cores (false sharing).
+struct alignas(64) PassMeasurement {
   ContactSums sums;
   OverlapWatch overlap;
   ContactRecorder contacts;
