@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "granheat/core/headroom.hpp"
 #include "granheat/core/permute.hpp"
 
 namespace granheat {
@@ -40,19 +41,6 @@ void ContactTable::renumber(const std::vector<std::size_t>& new_index, Permutati
 }
 
 namespace {
-
-// Resizes v to m, growing the capacity with some headroom (a list that
-// grows by a few pairs then reuses it).
-template <class T>
-void reserve_with_headroom(std::vector<T>& v, std::size_t m) {
-  if (v.capacity() < m) v.reserve(m + m / 8);
-}
-
-template <class T>
-void resize_with_headroom(std::vector<T>& v, std::size_t m) {
-  reserve_with_headroom(v, m);
-  v.resize(m);
-}
 
 // to = from (unless they are the same vector), with headroom.
 template <class T>

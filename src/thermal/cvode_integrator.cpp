@@ -19,6 +19,7 @@
 #include <string>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/headroom.hpp"
 #include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
@@ -27,14 +28,6 @@ namespace {
 
 void check(int flag, const char* what) {
   if (flag < 0) throw NumericalError(std::string("CVODE: ") + what + " failed with flag " + std::to_string(flag));
-}
-
-// v.resize(size), growing with room (a quarter more) so that a network that
-// gains a few contacts does not reallocate at every call.
-template <class T>
-void resize_with_room(std::vector<T>& v, std::size_t size) {
-  if (size > v.capacity()) v.reserve(size + size / 4);
-  v.resize(size);
 }
 
 }  // namespace
@@ -149,16 +142,16 @@ struct CvodeThermalIntegrator::Impl {
     static_cast<void>(explicit_stable_step(s, net, diagonal));  // the sums sum_c H_c + h_i
     // One field's block: counts per row, their prefix sums, then the entries.
     std::vector<sunindextype>& start = block.row_start;
-    resize_with_room(start, n + 1);
+    resize_with_headroom(start, n + 1);
     std::fill(start.begin(), start.end(), 0);
     for (std::size_t c = 0; c < net.size(); ++c) {
       if (!s.fixed[net.first[c]]) ++start[static_cast<std::size_t>(net.first[c]) + 1];
       if (!s.fixed[net.second[c]]) ++start[static_cast<std::size_t>(net.second[c]) + 1];
     }
     for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i] + 1;  // + the diagonal
-    resize_with_room(block.column, static_cast<std::size_t>(start[n]));
-    resize_with_room(block.value, static_cast<std::size_t>(start[n]));
-    resize_with_room(cursor, n);
+    resize_with_headroom(block.column, static_cast<std::size_t>(start[n]));
+    resize_with_headroom(block.value, static_cast<std::size_t>(start[n]));
+    resize_with_headroom(cursor, n);
     std::copy(start.begin(), start.end() - 1, cursor.begin());
     auto put = [&](std::size_t row, sunindextype column, Real value) {
       const auto at = static_cast<std::size_t>(cursor[row]++);
@@ -204,9 +197,9 @@ struct CvodeThermalIntegrator::Impl {
     start[n] = out;
     // The fields' blocks along the diagonal.
     const auto nnz = static_cast<std::size_t>(out);
-    resize_with_room(csr.row_start, fields * n + 1);
-    resize_with_room(csr.column, fields * nnz);
-    resize_with_room(csr.value, fields * nnz);
+    resize_with_headroom(csr.row_start, fields * n + 1);
+    resize_with_headroom(csr.column, fields * nnz);
+    resize_with_headroom(csr.value, fields * nnz);
     for (std::size_t f = 0; f < fields; ++f) {
       const auto row_offset = static_cast<sunindextype>(f * nnz), column_offset = static_cast<sunindextype>(f * n);
       for (std::size_t i = 0; i < n; ++i) csr.row_start[f * n + i] = row_offset + start[i];
