@@ -1,30 +1,74 @@
-// granheat_host_probe: how fast the core it runs on is right now, as
-// nanoseconds per dependent integer add (one add per clock on an idle
-// core). On a shared VM the other guests take cycles that no load average
-// inside the VM shows; bench/run.sh runs this on each core before and after
-// its runs, so that a slow, contended hour is told apart from a slow build
-// (docs/bench.md, "Reading the numbers on this machine").
-// Usage: granheat_host_probe [repetitions=5]; prints the min and the max.
+// granheat_host_probe: how fast the core it runs on, and the memory behind
+// it, are right now. On a shared VM the other guests take cycles and memory
+// bandwidth that no load average inside the VM shows; bench/run.sh runs this
+// on each core before and after its runs, so that a slow, contended hour is
+// told apart from a slow build (docs/bench.md, "Reading the numbers on this
+// machine").
+//   - ns per dependent integer add (one add per clock on an idle core): the
+//     core's share of the host, what the 5000-grain rows depend on;
+//   - GB/s of a streaming read of 256 MiB (far beyond the L3): the memory
+//     bandwidth left by the other guests, what the 1e5-grain rows depend on
+//     (they stream the grains' arrays from memory, docs/bench.md "Which
+//     misses grow").
+// Usage: granheat_host_probe [repetitions=5]; prints the min and the max of
+// each.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <numeric>
+#include <vector>
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+double ns_per_add() {
+  constexpr long kAdds = 100'000'000;
+  const auto start = std::chrono::steady_clock::now();
+  long a = 0;
+  for (long i = 0; i < kAdds; ++i) {
+    a += i;
+    asm volatile("" : "+r"(a));  // one add per iteration, in a chain the compiler cannot shorten
+  }
+  return 1e9 * seconds_since(start) / kAdds;
+}
+
+// One pass of a sum over `data` in GB/s: sixteen independent chains (eight
+// SSE registers), so that the loads, not the adds, set the pace.
+double read_gb_per_s(const std::vector<double>& data) {
+  constexpr std::size_t kChains = 16;
+  const auto start = std::chrono::steady_clock::now();
+  std::array<double, kChains> partial{};
+  for (std::size_t i = 0; i + kChains <= data.size(); i += kChains)
+    for (std::size_t k = 0; k < kChains; ++k) partial[k] += data[i + k];
+  double sum = std::accumulate(partial.begin(), partial.end(), 0.0);
+  asm volatile("" : "+x"(sum));  // the sum is used: the loads stay
+  return static_cast<double>(data.size() * sizeof(double)) / seconds_since(start) / 1e9;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   const int repetitions = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
-  constexpr long kAdds = 100'000'000;
-  double best = 1e30, worst = 0.0;
+  double add_min = 1e30, add_max = 0.0;
   for (int r = 0; r < repetitions; ++r) {
-    const auto start = std::chrono::steady_clock::now();
-    long a = 0;
-    for (long i = 0; i < kAdds; ++i) {
-      a += i;
-      asm volatile("" : "+r"(a));  // one add per iteration, in a chain the compiler cannot shorten
-    }
-    const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
-    best = std::min(best, ns / kAdds);
-    worst = std::max(worst, ns / kAdds);
+    const double ns = ns_per_add();
+    add_min = std::min(add_min, ns);
+    add_max = std::max(add_max, ns);
   }
-  std::printf("ns_per_add_min=%.3f ns_per_add_max=%.3f\n", best, worst);
+  std::vector<double> data(std::size_t{256} << 17);  // 256 MiB
+  std::iota(data.begin(), data.end(), 0.0);          // touched: every page is mapped before the timing
+  double read_min = 1e30, read_max = 0.0;
+  for (int r = 0; r < repetitions; ++r) {
+    const double gb = read_gb_per_s(data);
+    read_min = std::min(read_min, gb);
+    read_max = std::max(read_max, gb);
+  }
+  std::printf("ns_per_add_min=%.3f ns_per_add_max=%.3f read_gb_s_min=%.2f read_gb_s_max=%.2f\n", add_min, add_max,
+              read_min, read_max);
   return 0;
 }

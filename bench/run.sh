@@ -154,15 +154,18 @@ fi
 
 # ------------------------------------------------------------------ environment
 # The cores' speed right now (granheat_host_probe: ns per dependent add, min / max
-# of 5; about 0.34 on an idle core of this VM, more when other guests take cycles).
+# of 5; about 0.34 on an idle core of this VM, more when other guests take cycles),
+# and the memory bandwidth left to them (GB/s of a 256 MiB streaming read: the 1e5
+# rows stream from memory).
 PROBE=$BUILD_DIR/granheat_host_probe
 host_probe() {
   if [[ ! -x $PROBE ]]; then echo "n/a (no $PROBE)"; return; fi
   local k out=""
   for ((k = 0; k < $(nproc); ++k)); do
-    out+="core $k $(taskset -c "$k" "$PROBE" 5 2>/dev/null | sed 's/ns_per_add_min=\([^ ]*\) ns_per_add_max=\(.*\)/\1 - \2 ns/')  "
+    out+="core $k $(taskset -c "$k" "$PROBE" 5 2>/dev/null |
+      sed 's/ns_per_add_min=\([^ ]*\) ns_per_add_max=\([^ ]*\) read_gb_s_min=\([^ ]*\) read_gb_s_max=\(.*\)/\1 - \2 ns, \3 - \4 GB\/s/')  "
   done
-  echo "${out% } (ns per dependent add, min - max of 5; ~0.34 on an idle core of this VM)"
+  echo "${out% } (ns per dependent add and GB/s read from memory, min - max of 5; ~0.34 ns on an idle core of this VM)"
 }
 {
   echo "date: $(date -Iseconds)"
