@@ -30,6 +30,62 @@ void check(int flag, const char* what) {
   if (flag < 0) throw NumericalError(std::string("CVODE: ") + what + " failed with flag " + std::to_string(flag));
 }
 
+// A sparse matrix in compressed rows, in buffers that keep their size.
+struct Csr {
+  std::vector<sunindextype> row_start, column;
+  std::vector<Real> value;
+};
+
+// Each of the n rows of `a` sorted by column (a few entries: insertion) and
+// its repeated columns summed in their order, the rows compacted in place.
+void sort_and_merge_rows(Csr& a, std::size_t n) {
+  std::vector<sunindextype>& start = a.row_start;
+  sunindextype out = 0, begin = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const sunindextype end = start[i + 1];
+    for (sunindextype k = begin + 1; k < end; ++k) {
+      const sunindextype column = a.column[k];
+      const Real value = a.value[k];
+      sunindextype m = k;
+      for (; m > begin && a.column[m - 1] > column; --m) {
+        a.column[m] = a.column[m - 1];
+        a.value[m] = a.value[m - 1];
+      }
+      a.column[m] = column;
+      a.value[m] = value;
+    }
+    start[i] = out;
+    for (sunindextype k = begin; k < end; ++k) {
+      if (out > start[i] && a.column[out - 1] == a.column[k]) {
+        a.value[out - 1] += a.value[k];
+      } else {
+        a.column[out] = a.column[k];
+        a.value[out] = a.value[k];
+        ++out;
+      }
+    }
+    begin = end;
+  }
+  start[n] = out;
+}
+
+// `copies` copies of the n x n matrix `block` along the diagonal of `to`.
+void tile_diagonal(const Csr& block, std::size_t n, std::size_t copies, Csr& to) {
+  const auto nnz = static_cast<std::size_t>(block.row_start[n]);
+  resize_with_headroom(to.row_start, copies * n + 1);
+  resize_with_headroom(to.column, copies * nnz);
+  resize_with_headroom(to.value, copies * nnz);
+  for (std::size_t f = 0; f < copies; ++f) {
+    const auto row_offset = static_cast<sunindextype>(f * nnz), column_offset = static_cast<sunindextype>(f * n);
+    for (std::size_t i = 0; i < n; ++i) to.row_start[f * n + i] = row_offset + block.row_start[i];
+    for (std::size_t k = 0; k < nnz; ++k) {
+      to.column[f * nnz + k] = column_offset + block.column[k];
+      to.value[f * nnz + k] = block.value[k];
+    }
+  }
+  to.row_start[copies * n] = static_cast<sunindextype>(copies * nnz);
+}
+
 }  // namespace
 
 struct CvodeThermalIntegrator::Impl {
@@ -53,10 +109,6 @@ struct CvodeThermalIntegrator::Impl {
   std::vector<Real> diagonal;
   // klu: J in CSR (rows and columns f * N + i), assembled into buffers that
   // keep their size (Eigen's setFromTriplets allocates at every call).
-  struct Csr {
-    std::vector<sunindextype> row_start, column;
-    std::vector<Real> value;
-  };
   Csr csr, block;                    // block: one field's (J is block diagonal, the blocks equal)
   std::vector<sunindextype> cursor;  // the assembly's next place per row
 
@@ -166,49 +218,8 @@ struct CvodeThermalIntegrator::Impl {
       if (!s.fixed[i]) put(static_cast<std::size_t>(i), j, h / s.capacity[i]);
       if (!s.fixed[j]) put(static_cast<std::size_t>(j), i, h / s.capacity[j]);
     }
-    // Sort each row (a few entries: insertion) and merge repeated columns,
-    // compacting the rows in place.
-    sunindextype out = 0, begin = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const sunindextype end = start[i + 1];
-      for (sunindextype k = begin + 1; k < end; ++k) {
-        const sunindextype column = block.column[k];
-        const Real value = block.value[k];
-        sunindextype m = k;
-        for (; m > begin && block.column[m - 1] > column; --m) {
-          block.column[m] = block.column[m - 1];
-          block.value[m] = block.value[m - 1];
-        }
-        block.column[m] = column;
-        block.value[m] = value;
-      }
-      start[i] = out;
-      for (sunindextype k = begin; k < end; ++k) {
-        if (out > start[i] && block.column[out - 1] == block.column[k]) {
-          block.value[out - 1] += block.value[k];
-        } else {
-          block.column[out] = block.column[k];
-          block.value[out] = block.value[k];
-          ++out;
-        }
-      }
-      begin = end;
-    }
-    start[n] = out;
-    // The fields' blocks along the diagonal.
-    const auto nnz = static_cast<std::size_t>(out);
-    resize_with_headroom(csr.row_start, fields * n + 1);
-    resize_with_headroom(csr.column, fields * nnz);
-    resize_with_headroom(csr.value, fields * nnz);
-    for (std::size_t f = 0; f < fields; ++f) {
-      const auto row_offset = static_cast<sunindextype>(f * nnz), column_offset = static_cast<sunindextype>(f * n);
-      for (std::size_t i = 0; i < n; ++i) csr.row_start[f * n + i] = row_offset + start[i];
-      for (std::size_t k = 0; k < nnz; ++k) {
-        csr.column[f * nnz + k] = column_offset + block.column[k];
-        csr.value[f * nnz + k] = block.value[k];
-      }
-    }
-    csr.row_start[fields * n] = static_cast<sunindextype>(fields * nnz);
+    sort_and_merge_rows(block, n);
+    tile_diagonal(block, n, fields, csr);  // the fields' blocks along the diagonal
   }
 
   void ensure(ThermalState& s) {
