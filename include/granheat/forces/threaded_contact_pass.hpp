@@ -181,10 +181,13 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     const int team = omp_get_num_threads();
     for (int t = omp_get_thread_num(); t < threads; t += team) run_thread(t);
 #pragma omp barrier
-    // Add the other threads' sums in thread order, grain by grain.
+    // Add the other threads' sums in thread order, grain by grain. No
+    // barrier after it (nowait): the end of the region is one, and on a VM a
+    // barrier of two threads costs about 1.5 us (0.8 % of a 5000-grain step
+    // on 2 threads, docs/bench.md).
     std::size_t low = n;
     for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) low = std::min(low, scratch_[k].low);
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (std::size_t i = low; i < n; ++i) {
       for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
         Scratch& s = scratch_[k];
