@@ -253,8 +253,10 @@ if(GRANHEAT_BENCH)
   add_executable(granheat_bench ${PROJECT_SOURCE_DIR}/bench/granheat_bench.cpp)
   target_link_libraries(granheat_bench PRIVATE granheat_core CLI11::CLI11)
   target_compile_options(granheat_bench PRIVATE ${GRANHEAT_WARNINGS})
-  # granheat_host_probe: the core's speed right now (contention by other guests).
+  # granheat_host_probe: the core's speed right now (contention by other guests),
+  # and with --sync what an OpenMP fork/join and a barrier cost.
   add_executable(granheat_host_probe ${PROJECT_SOURCE_DIR}/bench/host_probe.cpp)
   target_compile_options(granheat_host_probe PRIVATE ${GRANHEAT_WARNINGS})
+  target_link_libraries(granheat_host_probe PRIVATE OpenMP::OpenMP_CXX)
 endif()
 # --------------------------- end of benchmarks block -----------------------

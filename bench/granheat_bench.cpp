@@ -59,6 +59,7 @@
 
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/forces/contact_laws.hpp"
 #include "granheat/io/lammps_data.hpp"
 #include "granheat/scenario/config.hpp"
 
@@ -338,9 +339,9 @@ int main(int argc, char** argv) {
 
     std::fprintf(stderr,
                  "granheat_bench %s: %ld grains (%s), solid fraction %.4f, E_g %.4g Pa (E %.3g, nu %.2f), dt %g s, "
-                 "skin %g m, threads %d (OpenMP max %d)\n",
+                 "skin %g m, threads %d (OpenMP max %d), SIMD kernels %s\n",
                  variant->name, n, source.c_str(), solid_fraction, kYoungGranheat, kYoungPeers, kPoisson,
-                 sim.time_step(), kSkin, threads, omp_get_max_threads());
+                 sim.time_step(), kSkin, threads, omp_get_max_threads(), granheat::simd_kernel().c_str());
     std::fprintf(stderr,
                  "  %ld warm-up + %ld timed steps: wall %.3f s, %.4f us per grain-step, %.4f us per contact-step; "
                  "CPU %.3f s (%.0f%% of the wall: the rest is time taken by other processes), %.4f CPU-us per "
@@ -374,11 +375,11 @@ int main(int argc, char** argv) {
         "us_per_grain_step=%.6f cpu_us_per_grain_step=%.6f us_per_contact_step=%.6f Z=%.4f contacts=%d sigma_yy=%.6g "
         "solid_fraction=%.5f "
         "list_pairs=%zu list_builds=%ld Ly_rel_change=%.3e heap_bytes_per_grain=%.1f rss_bytes_per_grain=%.1f "
-        "hwm_bytes_per_grain=%.1f\n",
+        "hwm_bytes_per_grain=%.1f simd=%s\n",
         variant->name, threads, n, steps, warmup, wall, cpu, us, cpu_us, us_contact, z, static_cast<int>(last.contacts),
         sim.last_sigma_yy(), solid_fraction, sim.neighbors().size(), sim.neighbors().builds() - builds0,
         (ly1 - ly0) / ly0, (after.heap - before.heap) / static_cast<double>(n), after.rss / static_cast<double>(n),
-        after.hwm / static_cast<double>(n));
+        after.hwm / static_cast<double>(n), granheat::simd_kernel().c_str());
     std::fflush(stdout);
   } catch (const granheat::Error& e) {
     std::cerr << "granheat_bench: " << e.what() << "\n";

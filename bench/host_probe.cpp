@@ -10,14 +10,21 @@
 //     bandwidth left by the other guests, what the 1e5-grain rows depend on
 //     (they stream the grains' arrays from memory, docs/bench.md "Which
 //     misses grow").
-// Usage: granheat_host_probe [repetitions=5]; prints the min and the max of
-// each.
+//   - with --sync, instead: us per OpenMP fork/join and per barrier of a
+//     team of all the cores' threads: what the two-thread rows pay per
+//     synchronisation (about 7 per step, docs/bench.md); on a VM it depends on
+//     where the host has put the vCPUs, and it is not seen by the other two.
+// Usage: granheat_host_probe [--sync] [repetitions=5]; prints the min and the
+// max of each.
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
+#include <string>
 #include <vector>
 
 namespace {
@@ -50,10 +57,59 @@ double read_gb_per_s(const std::vector<double>& data) {
   return static_cast<double>(data.size() * sizeof(double)) / seconds_since(start) / 1e9;
 }
 
+// us per empty parallel region of `threads` threads (fork and join), and per
+// barrier inside one region, each over `rounds` rounds.
+struct SyncCost {
+  double fork_join_us = 0.0, barrier_us = 0.0;
+};
+SyncCost sync_cost(int threads, int rounds) {
+  SyncCost c;
+  volatile int sink = 0;
+  auto start = std::chrono::steady_clock::now();
+  for (int r = 0; r < rounds; ++r) {
+#pragma omp parallel num_threads(threads)
+    {
+      if (omp_get_thread_num() == 0) sink = sink + 1;
+    }
+  }
+  c.fork_join_us = 1e6 * seconds_since(start) / rounds;
+  start = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(threads)
+  {
+    for (int r = 0; r < rounds; ++r) {
+#pragma omp barrier
+    }
+  }
+  c.barrier_us = 1e6 * seconds_since(start) / rounds;
+  return c;
+}
+
+int sync_probe(int repetitions) {
+  const int threads = std::max(2, omp_get_num_procs());
+  double fork_min = 1e30, fork_max = 0.0, barrier_min = 1e30, barrier_max = 0.0;
+  (void)sync_cost(threads, 1000);  // the team exists before the timing
+  for (int r = 0; r < repetitions; ++r) {
+    const SyncCost c = sync_cost(threads, 50'000);
+    fork_min = std::min(fork_min, c.fork_join_us);
+    fork_max = std::max(fork_max, c.fork_join_us);
+    barrier_min = std::min(barrier_min, c.barrier_us);
+    barrier_max = std::max(barrier_max, c.barrier_us);
+  }
+  std::printf("threads=%d fork_join_us_min=%.3f fork_join_us_max=%.3f barrier_us_min=%.3f barrier_us_max=%.3f\n",
+              threads, fork_min, fork_max, barrier_min, barrier_max);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  const bool sync = argc > 1 && std::string(argv[1]) == "--sync";
+  if (sync) {
+    --argc;
+    ++argv;
+  }
   const int repetitions = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  if (sync) return sync_probe(repetitions);
   double add_min = 1e30, add_max = 0.0;
   for (int r = 0; r < repetitions; ++r) {
     const double ns = ns_per_add();

@@ -154,9 +154,10 @@ fi
 
 # ------------------------------------------------------------------ environment
 # The cores' speed right now (granheat_host_probe: ns per dependent add, min / max
-# of 5; about 0.34 on an idle core of this VM, more when other guests take cycles),
+# of 5; about 0.34 on an idle Zen 3 core of this VM, 0.28 on Zen 5, more when other guests take cycles),
 # and the memory bandwidth left to them (GB/s of a 256 MiB streaming read: the 1e5
-# rows stream from memory).
+# rows stream from memory); then what an OpenMP fork/join and a barrier of all the
+# cores cost (--sync: the two-thread rows pay about 7 of them per step).
 PROBE=$BUILD_DIR/granheat_host_probe
 host_probe() {
   if [[ ! -x $PROBE ]]; then echo "n/a (no $PROBE)"; return; fi
@@ -165,11 +166,18 @@ host_probe() {
     out+="core $k $(taskset -c "$k" "$PROBE" 5 2>/dev/null |
       sed 's/ns_per_add_min=\([^ ]*\) ns_per_add_max=\([^ ]*\) read_gb_s_min=\([^ ]*\) read_gb_s_max=\(.*\)/\1 - \2 ns, \3 - \4 GB\/s/')  "
   done
-  echo "${out% } (ns per dependent add and GB/s read from memory, min - max of 5; ~0.34 ns on an idle core of this VM)"
+  local sync
+  sync=$(taskset -c "0-$(($(nproc) - 1))" "$PROBE" --sync 5 2>/dev/null |
+    sed 's/threads=\([^ ]*\) fork_join_us_min=\([^ ]*\) fork_join_us_max=\([^ ]*\) barrier_us_min=\([^ ]*\) barrier_us_max=\(.*\)/\1 threads: fork\/join \2 - \3 us, barrier \4 - \5 us/')
+  echo "${out% } (ns per dependent add and GB/s read from memory, min - max of 5; ~0.34 ns on an idle core of the Zen 3 VM, ~0.28 on the Zen 5 one);" \
+    "OpenMP ${sync:-sync n/a}"
 }
 {
   echo "date: $(date -Iseconds)"
-  echo "host: $(hostname)  cores: $(nproc)  cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
+  # (the VM's model name hides the generation: family 25 is Zen 3, 26 Zen 5)
+  echo "host: $(hostname)  cores: $(nproc)  cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')," \
+    "family $(grep -m1 'cpu family' /proc/cpuinfo | cut -d: -f2 | tr -d ' ') model $(grep -m1 '^model[[:space:]]' /proc/cpuinfo | cut -d: -f2 | tr -d ' ')," \
+    "$(grep -qw avx512f /proc/cpuinfo && echo AVX-512 || echo 'no AVX-512')"
   # (the results of a previous run do not count as uncommitted source)
   dirty=""
   git -C "$ROOT" diff --quiet HEAD -- . ':(exclude)bench/results' 2>/dev/null || dirty=" + uncommitted changes"
