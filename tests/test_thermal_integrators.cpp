@@ -605,6 +605,55 @@ TEST(FusedThermalStep, IsForwardEulerOfTheSumsForEveryFieldCount) {
   }
 }
 
+// Without sources, ambient exchange or fixed grains the step may leave those
+// terms out (local_terms false), and the positions with the mean flow at
+// rest: the same new theta, bit for bit, and the same bound as the full
+// update, for 1-3 fields, sheared or not.
+TEST(FusedThermalStep, LeavingOutAbsentTermsChangesNoBit) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<Real> u(-1.0, 1.0), positive(0.2, 2.0);
+  const std::size_t n = 600;
+  for (std::size_t fields = 1; fields <= 3; ++fields) {
+    for (const Real shear_rate : {0.0, 0.8}) {
+      SCOPED_TRACE(std::to_string(fields) + " fields, shear rate " + std::to_string(shear_rate));
+      std::vector<Vec3> gradients;
+      for (std::size_t f = 0; f < fields; ++f) gradients.push_back(Vec3(u(rng), u(rng), u(rng)));
+      ThermalState s(n, gradients);
+      s.ambient_temperature = 0.7;  // unused without ambient exchange
+      std::vector<Vec3> x(n), v(n);
+      std::vector<Real> sums((fields + 1) * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        s.capacity[i] = positive(rng);
+        x[i] = Vec3(u(rng), u(rng), u(rng));
+        v[i] = Vec3(u(rng), u(rng), u(rng));
+        for (std::size_t f = 0; f <= fields; ++f) sums[i * (fields + 1) + f] = f < fields ? u(rng) : positive(rng);
+      }
+      for (Real& t : s.theta) t = u(rng);
+      ASSERT_FALSE(s.has_local_terms());
+      const MeanFlowMotion motion{v.data(), shear_rate, 0.1};
+      ExplicitThermalIntegrator full_integrator, light_integrator;
+      const FusedThermalStep full = full_integrator.begin_fused_step(s, sums, x, motion, 1e-3, true);
+      const FusedThermalStep light = light_integrator.begin_fused_step(s, sums, x, motion, 1e-3, false);
+      EXPECT_EQ(full.range(0, n), light.range(0, n));
+      EXPECT_EQ(std::vector<Real>(full.next, full.next + fields * n),
+                std::vector<Real>(light.next, light.next + fields * n));
+    }
+  }
+}
+
+TEST(ThermalState, HasLocalTermsSeesAnySourceAmbientOrFixedGrain) {
+  ThermalState s(50, {Vec3::UnitY()});
+  EXPECT_FALSE(s.has_local_terms());
+  for (int term = 0; term < 4; ++term) {
+    ThermalState t = s;
+    if (term == 0) t.source[49] = -1e-300;
+    if (term == 1) t.ambient_conductance[0] = 2.0;
+    if (term == 2) t.fixed[17] = 1;
+    if (term == 3) t.source[3] = -0.0;  // counted: the full update gives the same bits
+    EXPECT_TRUE(t.has_local_terms()) << "term " << term;
+  }
+}
+
 TEST(FusedThermalStep, RefusesFieldCountsTheContactPassDoesNotFuse) {
   const std::size_t n = 4;
   for (const std::size_t fields : {0, 4}) {

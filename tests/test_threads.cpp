@@ -304,6 +304,38 @@ TEST(FusedConduction, EqualsTheNetworkPathOfTheExplicitIntegrator) {
   EXPECT_EQ(fused.thermal_integrator()->stats().fused_steps, 200);
 }
 
+// The fused step leaves out the terms no grain has (Simulation::local_terms);
+// terms given through thermal() in the middle of a run take effect at the
+// next step, as they do on the network path.
+TEST(FusedConduction, TermsGivenDuringARunTakeEffect) {
+  const Packing& pk = sheared_packing();
+  const Config c = moving_config(2);
+  Simulation fused(c, pk.particles, pk.cell), network(c, pk.particles, pk.cell);
+  network.set_thermal_integrator(std::make_unique<NetworkPathExplicit>(0));
+  for (Simulation* s : {&fused, &network}) s->start_shear();
+  for (int phase = 0; phase < 4; ++phase) {
+    for (Simulation* s : {&fused, &network}) {
+      if (phase == 1) s->thermal().fixed[5] = 1;
+      if (phase == 2) s->thermal().source[9] = 1e-2;
+      if (phase == 3) {
+        s->thermal().ambient_conductance[12] = 0.05;
+        s->thermal().ambient_temperature = 3.0;
+      }
+    }
+    const Real theta5 = fused.thermal().theta[5];
+    for (int k = 0; k < 40; ++k) {
+      fused.step();
+      network.step();
+    }
+    SCOPED_TRACE("phase " + std::to_string(phase));
+    if (phase >= 1) {
+      EXPECT_EQ(fused.thermal().theta[5], theta5);  // held
+    }
+    expect_same_temperatures(fused.thermal(), network.thermal(), 1e-13);
+  }
+  EXPECT_EQ(fused.thermal_integrator()->stats().fused_steps, 160);
+}
+
 TEST(FusedConduction, FallsBackToTheNetworkWhenTheStepNeedsSubcycling) {
   const Packing& pk = sheared_packing();
   const Config c = moving_config(1);

@@ -195,6 +195,7 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
     thermal_.fixed = read_ints<char>(f, hg + "/fixed", n, 1);
     thermal_.ambient_conductance = read_reals(f, hg + "/ambient_conductance", n);
     thermal_.ambient_temperature = f.read_attribute_double(hg, "ambient_temperature");
+    local_terms_known_ = false;
     heat_deposit_ = read_reals(f, hg + "/heat_deposit", n);
     if (!reference_diameter_.empty()) {
       reference_diameter_ = read_reals(f, hg + "/reference_diameter", n);

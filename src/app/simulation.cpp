@@ -103,6 +103,24 @@ void Simulation::init_thermal() {
   heat_deposit_.assign(n, 0.0);
   uniform_conductivity_ = uniform_conductivity(particles_.conductivity);  // ks never changes (a sort permutes it)
   if (config_.material.thermal_expansion != 0.0) reference_diameter_ = particles_.diameter;
+  local_terms_known_ = false;
+}
+
+bool Simulation::local_terms() {
+  if (config_.heating.shear_heating || config_.heating.slab_power > 0) return true;  // prepare_thermal_step's sources
+  if (!local_terms_known_) {
+    local_terms_ = thermal_.has_local_terms();
+    local_terms_known_ = true;
+  }
+#ifndef NDEBUG
+  // Builds with assertions (the sanitizer gate) check that nothing changed
+  // the terms without notice.
+  if (!local_terms_ && thermal_.has_local_terms())
+    throw Error(
+        "Simulation: the thermal state gained sources, ambient exchange or fixed grains through a reference "
+        "kept across steps; take thermal() anew for each change");
+#endif
+  return local_terms_;
 }
 
 void Simulation::apply_initial_heating() {
@@ -369,7 +387,7 @@ ContactPassTotals Simulation::advance(std::vector<PassMeasurement>* measured) {
     prepare_thermal_step(thermal_dt);
     if (fold)
       fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
-                                                     thermal_dt);
+                                                     thermal_dt, local_terms());
   }
   Real stable = 0.0;
   {
@@ -398,19 +416,22 @@ bool Simulation::prepare(const std::function<void(const char*, Real)>& report, c
   struct HeatingOff {
     Config& config;
     ThermalState& thermal;
+    bool& terms_known;
     HeatingConfig heating = config.heating;
     std::vector<Real> ambient_conductance = thermal.ambient_conductance;
-    HeatingOff(Config& c, ThermalState& t) : config(c), thermal(t) {
+    HeatingOff(Config& c, ThermalState& t, bool& known) : config(c), thermal(t), terms_known(known) {
       config.heating = HeatingConfig{};
       std::fill(thermal.ambient_conductance.begin(), thermal.ambient_conductance.end(), 0.0);
+      terms_known = false;
     }
     ~HeatingOff() {
       config.heating = heating;
       thermal.ambient_conductance = ambient_conductance;
+      terms_known = false;
     }
     HeatingOff(const HeatingOff&) = delete;
     HeatingOff& operator=(const HeatingOff&) = delete;
-  } heating_off(config_, thermal_);
+  } heating_off(config_, thermal_, local_terms_known_);
   const Real tc = derived_.contact_time;
   phase_ = SimulationPhase::Compression;
   const long max_compression = static_cast<long>(config_.preparation.compression_time * tc / dt_);

@@ -57,15 +57,18 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
 
 namespace {
 
-// FusedThermalStep::range for Fields fields, chunk by chunk: one loop over
-// the grains reads each grain's row of sums, capacity and velocity once for
-// every field and its bound, with one division (1 / C); the bound's
-// reduction is a loop of its own over the chunk (in the same loop it keeps
-// GCC from vectorizing the update).
-template <std::size_t Fields>
-[[gnu::always_inline]] inline Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
+// The fused step's update of grains [begin, end) for Fields fields: each
+// grain's row of sums, capacity and velocity read once for every field and
+// its bound, with one division (1 / C); ratio[i] = sum_h / C of the free
+// grains (0 for the fixed ones). Local: the grains may have sources, ambient
+// exchange or a fixed temperature (every term of the rate); without them
+// (Local false) the terms are left out, and so are the positions when the
+// mean flow is at rest (Sheared false: v'_x = v_x). Leaving out a zero term
+// changes no bit of the result, short of the sign of a zero.
+template <std::size_t Fields, bool Local, bool Sheared>
+[[gnu::always_inline]] inline void fused_update(const FusedThermalStep& s, std::size_t begin, std::size_t end,
+                                                Real* ratio) {
   constexpr std::size_t kStride = heat_sums_stride(Fields);
-  constexpr std::size_t kChunk = 256;
   std::array<const Real*, Fields> theta{};
   std::array<Real*, Fields> next{};
   std::array<Real, Fields> gx{}, gy{}, gz{};
@@ -79,23 +82,18 @@ template <std::size_t Fields>
   const Real *sums = s.sums, *capacity = s.capacity, *source = s.source, *ambient = s.ambient, *x = s.x, *v = s.v;
   const char* fixed = s.fixed;
   const Real t_ambient = s.t_ambient, shear_rate = s.shear_rate, mid_height = s.mid_height, dt = s.dt;
-  // The largest sum_h / C of the free grains: the smallest Gershgorin bound
-  // is its inverse.
-  Real most = 0.0;
-  std::array<Real, kChunk> h_over_c;  // NOLINT(cppcoreguidelines-pro-type-member-init): written before read
-  for (std::size_t begin = lo; begin < hi; begin += kChunk) {
-    const std::size_t end = std::min(hi, begin + kChunk);
-    Real* ratio = h_over_c.data() - begin;
 #pragma omp simd
-    for (std::size_t i = begin; i < end; ++i) {
-      const Real* row = sums + i * kStride;
+  for (std::size_t i = begin; i < end; ++i) {
+    const Real* row = sums + i * kStride;
+    const Real* vi = v + 3 * i;
+    const Real inverse_c = 1.0 / capacity[i];
+    Real vx = vi[0];  // v'_x
+    if constexpr (Local || Sheared) vx -= shear_rate * (x[3 * i + 1] - mid_height);
+    if constexpr (Local) {
       const Real* xi = x + 3 * i;
-      const Real* vi = v + 3 * i;
       const bool free = fixed[i] == 0;
-      const Real inverse_c = 1.0 / capacity[i];
       const Real h_over_ci = (ambient[i] + row[Fields]) * inverse_c;
       ratio[i] = free ? h_over_ci : 0.0;
-      const Real vx = vi[0] - shear_rate * (xi[1] - mid_height);  // v'_x
       for (std::size_t f = 0; f < Fields; ++f) {
         const Real th = theta[f][i];
         Real rate = row[f] + source[i];
@@ -105,7 +103,40 @@ template <std::size_t Fields>
         // cppcheck-suppress unreadVariable ; a store through the field's pointer (a false positive)
         next[f][i] = free ? th + dt * rate : th;
       }
+    } else {
+      ratio[i] = row[Fields] * inverse_c;
+      for (std::size_t f = 0; f < Fields; ++f) {
+        const Real th = theta[f][i];
+        Real rate = row[f] * inverse_c;
+        rate -= gx[f] * vx + gy[f] * vi[1] + gz[f] * vi[2];
+        // cppcheck-suppress unreadVariable ; a store through the field's pointer (a false positive)
+        next[f][i] = th + dt * rate;
+      }
     }
+  }
+}
+
+// FusedThermalStep::range for Fields fields, chunk by chunk (fused_update,
+// its lighter forms without local terms); the bound's reduction
+// is a loop of its own over the chunk (in the same loop it keeps GCC from
+// vectorizing the update).
+template <std::size_t Fields>
+[[gnu::always_inline]] inline Real fused_range(const FusedThermalStep& s, std::size_t lo, std::size_t hi) {
+  constexpr std::size_t kChunk = 256;
+  const bool sheared = s.shear_rate != 0.0;
+  // The largest sum_h / C of the free grains: the smallest Gershgorin bound
+  // is its inverse.
+  Real most = 0.0;
+  std::array<Real, kChunk> h_over_c;  // NOLINT(cppcoreguidelines-pro-type-member-init): written before read
+  for (std::size_t begin = lo; begin < hi; begin += kChunk) {
+    const std::size_t end = std::min(hi, begin + kChunk);
+    Real* ratio = h_over_c.data() - begin;
+    if (s.local_terms)
+      fused_update<Fields, true, true>(s, begin, end, ratio);
+    else if (sheared)
+      fused_update<Fields, false, true>(s, begin, end, ratio);
+    else
+      fused_update<Fields, false, false>(s, begin, end, ratio);
 #pragma omp simd reduction(max : most)
     for (std::size_t k = 0; k < end - begin; ++k) most = most > h_over_c[k] ? most : h_over_c[k];
   }
@@ -137,7 +168,7 @@ Real FusedThermalStep::range(std::size_t lo, std::size_t hi) const { return fuse
 
 FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
                                                              const std::vector<Vec3>& x, const MeanFlowMotion& motion,
-                                                             Real dt) {
+                                                             Real dt, bool local_terms) {
   // The rates are those of conduction_rates + add_advection (h_i = 0 adds
   // nothing), with v'_i = v_i - gamma_dot (y_i - Ly/2) e_x.
   if (s.fields() == 0 || s.fields() > 3)  // at most as many as the contact pass fuses (detail::kMaxFusedFields)
@@ -159,7 +190,8 @@ FusedThermalStep ExplicitThermalIntegrator::begin_fused_step(const ThermalState&
                           s.ambient_temperature,
                           motion.shear_rate,
                           motion.mid_height,
-                          dt};
+                          dt,
+                          local_terms};
 }
 
 bool ExplicitThermalIntegrator::finish_fused_step(ThermalState& s, Real stable, Real dt) {

@@ -1,7 +1,9 @@
 #include "granheat/thermal/thermal_state.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "granheat/core/permute.hpp"
@@ -14,6 +16,13 @@ void ThermalState::permute(const std::vector<std::size_t>& order, std::vector<ch
   granheat::permute(source, order, moved);
   granheat::permute(fixed, order, moved);
   granheat::permute(ambient_conductance, order, moved);
+}
+
+bool ThermalState::has_local_terms() const {
+  auto nonzero_bits = [](Real v) { return std::bit_cast<std::uint64_t>(v) != 0; };
+  return std::any_of(source.begin(), source.end(), nonzero_bits) ||
+         std::any_of(ambient_conductance.begin(), ambient_conductance.end(), nonzero_bits) ||
+         std::any_of(fixed.begin(), fixed.end(), [](char c) { return c != 0; });
 }
 
 void conduction_rates(const ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& positions,

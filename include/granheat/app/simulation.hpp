@@ -109,7 +109,13 @@ class Simulation {
 
   // Thermal model (null / empty when thermal.enabled = false).
   [[nodiscard]] bool thermal_enabled() const { return thermal_integrator_ != nullptr; }
-  [[nodiscard]] ThermalState& thermal() { return thermal_; }
+  // The state to change (sources, fixed grains, capacities, ...) before a
+  // step: take it anew for every change, rather than keeping the reference
+  // across steps (the step reads which terms it holds only after a call).
+  [[nodiscard]] ThermalState& thermal() {
+    local_terms_known_ = false;
+    return thermal_;
+  }
   [[nodiscard]] const ThermalState& thermal() const { return thermal_; }
   // The conducting contacts of the last contact pass (recomputed from the
   // current positions when that pass did not record them).
@@ -149,6 +155,10 @@ class Simulation {
   void apply_initial_heating();
   void reset_energy_budget();
   void check_health(const Measurement& m, Real max_overlap_ratio, Index overlap_i, Index overlap_j);
+  // ThermalState::has_local_terms for the fused thermal step, scanned again
+  // only after something may have changed them (thermal(), init, restore,
+  // prepare); the heating scenarios' sources count as terms.
+  [[nodiscard]] bool local_terms();
   // Returns the thermal step's smallest bound (infinite without one).
   Real kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal);
 
@@ -170,6 +180,7 @@ class Simulation {
   long steps_ = 0;
   long last_sort_step_ = 0;  // steps_ at the last spatial sort (numerics.sort_every)
   ThermalState thermal_;
+  bool local_terms_known_ = false, local_terms_ = true;  // local_terms()
   mutable ThermalNetwork network_;
   mutable bool network_current_ = false;  // network_ is that of the last contact pass
   std::unique_ptr<ThermalIntegrator> thermal_integrator_;

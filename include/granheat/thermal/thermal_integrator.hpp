@@ -79,6 +79,11 @@ struct FusedThermalStep {
   const Real* theta;     // field-major
   Real* next;            // the new theta, field-major
   Real t_ambient, shear_rate, mid_height, dt;
+  // Some grain may have a source, ambient exchange or a fixed temperature
+  // (ThermalState::has_local_terms). false: the update leaves those terms
+  // out, and the positions too when the mean flow is at rest (shear_rate 0);
+  // the same bits (short of the sign of a zero) when the arrays are zero.
+  bool local_terms = true;
   [[nodiscard]] Real range(std::size_t lo, std::size_t hi) const;
 };
 
@@ -98,8 +103,11 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   // changes nothing, when the step needs sub-cycling (dt above the
   // Gershgorin bound); then call advance() with the network. The arrays must
   // not move in between.
+  // local_terms: FusedThermalStep::local_terms (false only when the caller
+  // knows that s has none).
   [[nodiscard]] FusedThermalStep begin_fused_step(const ThermalState& s, const std::vector<Real>& heat_sums,
-                                                  const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt);
+                                                  const std::vector<Vec3>& x, const MeanFlowMotion& motion, Real dt,
+                                                  bool local_terms = true);
   bool finish_fused_step(ThermalState& s, Real stable, Real dt);
 
  private:

@@ -48,6 +48,10 @@ struct ThermalState {
   // Every grain's values move from index order[k] to k (Particles::permute).
   // In place, with `moved` as scratch (granheat::permute): no allocation.
   void permute(const std::vector<std::size_t>& order, std::vector<char>& moved);
+  // Whether any grain has a source, an ambient exchange or a fixed
+  // temperature (a scan of the three arrays; a -0.0 counts). Without them
+  // the explicit step's update is lighter (FusedThermalStep::local_terms).
+  [[nodiscard]] bool has_local_terms() const;
   // Total heat sum_i C_i theta_i of a field (conserved by conduction alone).
   [[nodiscard]] Real heat(std::size_t f) const {
     Real h = 0;
