@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/parallel.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/thermal/thermal_network.hpp"
 
@@ -181,30 +182,33 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     const int team = omp_get_num_threads();
     for (int t = omp_get_thread_num(); t < threads; t += team) run_thread(t);
 #pragma omp barrier
-    // Add the other threads' sums in thread order, grain by grain. No
-    // barrier after it (nowait): the end of the region is one, and on a VM a
-    // barrier of two threads costs about 1.5 us (0.8 % of a 5000-grain step
-    // on 2 threads, docs/bench.md).
-    std::size_t low = n;
-    for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) low = std::min(low, scratch_[k].low);
-#pragma omp for schedule(static) nowait
-    for (std::size_t i = low; i < n; ++i) {
-      for (std::size_t k = 1; k < static_cast<std::size_t>(threads); ++k) {
-        Scratch& s = scratch_[k];
-        if (i < s.low) continue;  // untouched by chunk k
-        p.force[i] += s.force[i];
-        p.torque[i] += s.torque[i];
-        s.force[i].setZero();
-        s.torque[i].setZero();
-        if (conduct) {
-          for (std::size_t c = stride * i; c < stride * (i + 1); ++c) {
-            (*request.heat_sums)[c] += s.heat_sums[c];
-            s.heat_sums[c] = 0.0;
+    // Add the other threads' sums in thread order, grain by grain, each
+    // grain by the thread whose chunk of the grain loops (chunk_begin) holds
+    // it: the lines then stay on the core that kicks the grain next, instead
+    // of crossing to the other one twice (on a VM whose vCPUs sit on two
+    // core complexes a line takes ~200 ns each way, docs/bench.md). No
+    // barrier after it: the end of the region is one.
+    const auto T = static_cast<std::size_t>(threads);
+    for (int t = omp_get_thread_num(); t < threads; t += team) {
+      const auto k0 = static_cast<std::size_t>(t);
+      for (std::size_t i = chunk_begin(n, T, k0); i < chunk_begin(n, T, k0 + 1); ++i) {
+        for (std::size_t k = 1; k < T; ++k) {
+          Scratch& s = scratch_[k];
+          if (i < s.low) continue;  // untouched by chunk k
+          p.force[i] += s.force[i];
+          p.torque[i] += s.torque[i];
+          s.force[i].setZero();
+          s.torque[i].setZero();
+          if (conduct) {
+            for (std::size_t c = stride * i; c < stride * (i + 1); ++c) {
+              (*request.heat_sums)[c] += s.heat_sums[c];
+              s.heat_sums[c] = 0.0;
+            }
           }
-        }
-        if (request.heat_deposit) {
-          (*request.heat_deposit)[i] += s.deposit[i];
-          s.deposit[i] = 0.0;
+          if (request.heat_deposit) {
+            (*request.heat_deposit)[i] += s.deposit[i];
+            s.deposit[i] = 0.0;
+          }
         }
       }
     }
