@@ -463,6 +463,8 @@ TEST(Threads, MeasuringStepsLeavesTheTrajectoryBitwiseUnchanged) {
     EXPECT_EQ(plain.particles().angular_velocity, measured.particles().angular_velocity);
     EXPECT_EQ(plain.thermal().theta, measured.thermal().theta);
     EXPECT_EQ(plain.heat_generated(), measured.heat_generated());
+    // (a plain step kicks on the contact pass's threads, a measured one after it)
+    EXPECT_EQ(plain.external_work(), measured.external_work());
   }
 }
 

@@ -135,34 +135,30 @@ void Simulation::apply_initial_heating() {
   }
 }
 
-Real Simulation::kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal) {
+void Simulation::kick_block(std::size_t begin, std::size_t end, const FusedThermalStep* thermal, KickSums& partial) {
   // Power of the cell on the grains (see simulation.hpp), evaluated at the
-  // end of the step and integrated with the trapezoidal rule; its grain sums
-  // in the same pass as the second half kick, and the fused thermal step
-  // too when given (it reads the kicked velocities).
-  const Vec3 L = cell_.lengths();
+  // end of the step (account_energy integrates it); its grain sums in the
+  // same pass as the second half kick, and the fused thermal step too when
+  // given (it reads the kicked velocities).
+  const Real half_height = 0.5 * cell_.lengths().y();
   const Real gamma_dot = phase_ == SimulationPhase::Shear ? cell_.shear_rate() : 0.0;
-  const Real strain_rate_y = cell_.height_rate() / L.y();
-  struct Sums {
-    Eigen::Vector2d power{0.0, 0.0};                      // (sum_i m_i v'_x v_y, sum_i m_i v'_x (y - Ly/2))
-    Real stable = std::numeric_limits<Real>::infinity();  // the thermal step's bound
-  };
-  const Sums sums = parallel_reduce_blocks(
-      particles_.size(), threads_, detail::kGrainBlock, Sums{},
-      [&](std::size_t begin, std::size_t end, Sums& partial) {
-        detail::kick_range(particles_, dt_, begin, end);
-        for (std::size_t i = begin; i < end; ++i) {
-          const Real y = particles_.position[i].y() - 0.5 * L.y();
-          const Real vx = particles_.velocity[i].x() - gamma_dot * y;
-          partial.power +=
-              Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
-        }
-        if (thermal) partial.stable = std::min(partial.stable, thermal->range(begin, end));
-      },
-      [](Sums& total, const Sums& partial) {
-        total.power += partial.power;
-        total.stable = std::min(total.stable, partial.stable);
-      });
+  detail::kick_range(particles_, dt_, begin, end);
+  for (std::size_t i = begin; i < end; ++i) {
+    const Real y = particles_.position[i].y() - half_height;
+    const Real vx = particles_.velocity[i].x() - gamma_dot * y;
+    partial.power += Eigen::Vector2d(particles_.mass[i] * vx * particles_.velocity[i].y(), particles_.mass[i] * vx * y);
+  }
+  if (thermal) partial.stable = std::min(partial.stable, thermal->range(begin, end));
+}
+
+void Simulation::KickSums::combine(KickSums& total, const KickSums& partial) {
+  total.power += partial.power;
+  total.stable = std::min(total.stable, partial.stable);
+}
+
+Real Simulation::account_energy(const ContactPassTotals& totals, const KickSums& sums) {
+  const Real gamma_dot = phase_ == SimulationPhase::Shear ? cell_.shear_rate() : 0.0;
+  const Real strain_rate_y = cell_.height_rate() / cell_.lengths().y();
   const Real kinetic_xy = sums.power[0], moment = sums.power[1];
   const Real power = -gamma_dot * (totals.virial_xy + kinetic_xy) - strain_rate_y * totals.virial_yy -
                      gamma_dot * strain_rate_y * moment;
@@ -171,6 +167,14 @@ Real Simulation::kick_and_account_energy(const ContactPassTotals& totals, const 
   has_last_power_ = true;
   heat_generated_ += totals.dissipated;
   return sums.stable;
+}
+
+Real Simulation::kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal) {
+  const KickSums sums = parallel_reduce_blocks(
+      particles_.size(), threads_, detail::kGrainBlock, KickSums{},
+      [&](std::size_t begin, std::size_t end, KickSums& partial) { kick_block(begin, end, thermal, partial); },
+      KickSums::combine);
+  return account_energy(totals, sums);
 }
 
 void Simulation::set_thermal_integrator(std::unique_ptr<ThermalIntegrator> integrator) {
@@ -353,16 +357,41 @@ ContactPassTotals Simulation::advance(std::vector<PassMeasurement>* measured) {
   }
   ContactPassTotals totals;
   const bool thermal_step = thermal_integrator_ && (steps_ + 1) % config_.thermal.solve_every == 0;
+  const Real thermal_dt = dt_ * static_cast<Real>(config_.thermal.solve_every);
+  // The explicit integrator's inflows come with the forces; the others
+  // (and the slab sources, which need the conducting grains) use the network.
+  fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&
+                 thermal_.fields() <= detail::kMaxFusedFields;
+  // The second kick runs with the fused thermal step on its pass over the
+  // grains when the contact pass fused the conduction (fold); otherwise the
+  // thermal step comes after it, over the network. The kick runs on the
+  // contact pass's threads, each chunk of grains as soon as its sums are
+  // complete (one parallel region less per step), unless the step is
+  // measured (the observers' pass) or the fused thermal step needs this
+  // pass's heat deposit first (shear heating, prepare_thermal_step).
+  const bool fold = fused_flows_;
+  const bool kick_in_pass = measured == nullptr && !(fold && config_.heating.shear_heating);
+  FusedThermalStep fused{};
+  auto begin_thermal_step = [&] {
+    auto t = timers_.time(Phase::Thermal);
+    prepare_thermal_step(thermal_dt);
+    if (fold) {
+      // Sized before the pass, which then fills it in place: the step holds its pointer.
+      heat_sums_.resize(heat_sums_stride(thermal_.fields()) * particles_.size());
+      fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
+                                                     thermal_dt, local_terms());
+    }
+  };
+  // (prepare_thermal_step needs only the time then: no sources with fold and
+  // kick_in_pass.)
+  const bool thermal_before_pass = thermal_step && fold && kick_in_pass;
+  if (thermal_before_pass) begin_thermal_step();
   {
     auto t = timers_.time(Phase::Contacts);
     ThreadedPassRequest request;
     request.threads = threads_;
     request.forces_zeroed = true;  // by kick_dilate_drift above
     request.prefetch_rows = particles_.size() >= kPrefetchRowsFromGrains;
-    // The explicit integrator's inflows come with the forces; the others
-    // (and the slab sources, which need the conducting grains) use the network.
-    fused_flows_ = thermal_step && explicit_integrator_ != nullptr && !(config_.heating.slab_power > 0) &&
-                   thermal_.fields() <= detail::kMaxFusedFields;
     if (fused_flows_) {
       request.conduction = {thermal_.theta.data(), thermal_.gradient.data(), thermal_.fields(), thermal_.grains,
                             uniform_conductivity_};
@@ -372,27 +401,29 @@ ContactPassTotals Simulation::advance(std::vector<PassMeasurement>* measured) {
     const bool record = (thermal_step && !fused_flows_) || (measured && thermal_integrator_);
     if (record) request.network = &network_;
     if (thermal_integrator_ && config_.heating.shear_heating) request.heat_deposit = &heat_deposit_;
-    totals = measured ? pass_.run_observed(particles_, cell_, table_, model_, dt_, request, *measured)
-                      : pass_.run(particles_, cell_, table_, model_, dt_, request);
+    if (measured) {
+      totals = pass_.run_observed(particles_, cell_, table_, model_, dt_, request, *measured);
+    } else if (kick_in_pass) {
+      kick_partials_.resize(static_cast<std::size_t>(std::max(1, threads_)));
+      const FusedThermalStep* thermal = fold ? &fused : nullptr;
+      totals = pass_.run(
+          particles_, cell_, table_, model_, dt_, request, [&](std::size_t k, std::size_t begin, std::size_t end) {
+            kick_partials_[k] = reduce_chunk_blocks(
+                begin, end, detail::kGrainBlock, KickSums{},
+                [&](std::size_t b, std::size_t e, KickSums& partial) { kick_block(b, e, thermal, partial); });
+          });
+    } else {
+      totals = pass_.run(particles_, cell_, table_, model_, dt_, request);
+    }
     network_current_ = record;
   }
-  // The second kick, with the fused thermal step on its pass over the grains
-  // when the contact pass fused the conduction; otherwise the thermal step
-  // after it, over the network.
-  const Real thermal_dt = dt_ * static_cast<Real>(config_.thermal.solve_every);
-  const bool fold = thermal_step && fused_flows_;
-  FusedThermalStep fused{};
-  if (thermal_step) {
-    auto t = timers_.time(Phase::Thermal);
-    prepare_thermal_step(thermal_dt);
-    if (fold)
-      fused = explicit_integrator_->begin_fused_step(thermal_, heat_sums_, particles_.position, mean_flow_motion(),
-                                                     thermal_dt, local_terms());
-  }
+  if (thermal_step && !thermal_before_pass) begin_thermal_step();
   Real stable = 0.0;
   {
     auto t = timers_.time(Phase::Integrate);
-    stable = kick_and_account_energy(totals, fold ? &fused : nullptr);
+    stable = kick_in_pass ? account_energy(totals, combine_chunk_partials(kick_partials_.data(), kick_partials_.size(),
+                                                                          KickSums{}, KickSums::combine))
+                          : kick_and_account_energy(totals, fold ? &fused : nullptr);
   }
   if (thermal_step) {
     auto t = timers_.time(Phase::Thermal);

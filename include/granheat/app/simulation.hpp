@@ -159,7 +159,20 @@ class Simulation {
   // only after something may have changed them (thermal(), init, restore,
   // prepare); the heating scenarios' sources count as terms.
   [[nodiscard]] bool local_terms();
-  // Returns the thermal step's smallest bound (infinite without one).
+  // The second half kick's grain sums: the cell's power (sum_i m_i v'_x v_y,
+  // sum_i m_i v'_x (y - Ly/2)) and the fused thermal step's smallest bound.
+  struct KickSums {
+    Eigen::Vector2d power{0.0, 0.0};
+    Real stable = std::numeric_limits<Real>::infinity();
+    static void combine(KickSums& total, const KickSums& partial);
+  };
+  // The second half kick of grains [begin, end), their power sums, and the
+  // fused thermal step on them when given, into partial.
+  void kick_block(std::size_t begin, std::size_t end, const FusedThermalStep* thermal, KickSums& partial);
+  // The energy budget of the step from the pass's totals and the kick's
+  // sums; returns the thermal step's smallest bound (infinite without one).
+  Real account_energy(const ContactPassTotals& totals, const KickSums& sums);
+  // kick_block over all grains on the threads, then account_energy.
   Real kick_and_account_energy(const ContactPassTotals& totals, const FusedThermalStep* thermal);
 
   Config config_;
@@ -189,6 +202,7 @@ class Simulation {
   int threads_ = 1;
   bool fused_flows_ = false;               // the last pass accumulated heat_sums_ for the thermal step
   std::vector<Real> heat_sums_;            // fused conduction: inflows and sum_c H_c (HeatSums layout)
+  std::vector<KickSums> kick_partials_;    // per chunk of grains, when the kick runs in the contact pass
   Real uniform_conductivity_ = -1.0;       // uniform_conductivity(particles_.conductivity), fixed for the run
   std::vector<Vec3> peculiar_velocity_;    // advection of theta, reused
   std::vector<Real> heat_deposit_;         // shear heating: energy per grain since the last thermal step

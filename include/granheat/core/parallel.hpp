@@ -25,6 +25,25 @@ void parallel_for(std::size_t n, int threads, F&& f) {
   for (std::size_t i = 0; i < n; ++i) f(i);
 }
 
+// One chunk [begin, end) of parallel_reduce_blocks: its blocks in order,
+// folded into a partial that starts from zero.
+template <class T, class Visit>
+T reduce_chunk_blocks(std::size_t begin, std::size_t end, std::size_t block, const T& zero, Visit&& visit) {
+  T partial = zero;
+  for (std::size_t b = begin; b < end; b += block) visit(b, std::min(end, b + block), partial);
+  return partial;
+}
+
+// The chunks' partials combined as parallel_reduce_blocks does: the single
+// partial itself for one chunk, else from zero in chunk order.
+template <class T, class Combine>
+T combine_chunk_partials(const T* partial, std::size_t chunks, const T& zero, Combine&& combine) {
+  if (chunks <= 1) return partial[0];
+  T total = zero;
+  for (std::size_t k = 0; k < chunks; ++k) combine(total, partial[k]);
+  return total;
+}
+
 // A reduction over [0, n) visited in blocks: one contiguous chunk per
 // thread, each cut into blocks of at most `block` items visited in order;
 // visit(begin, end, partial) handles one block and folds it into its
@@ -37,9 +56,7 @@ template <class T, class Visit, class Combine>
 T parallel_reduce_blocks(std::size_t n, int threads, std::size_t block, const T& zero, Visit&& visit,
                          Combine&& combine) {
   auto run_chunk = [&](std::size_t begin, std::size_t end) {
-    T partial = zero;
-    for (std::size_t b = begin; b < end; b += block) visit(b, std::min(end, b + block), partial);
-    return partial;
+    return reduce_chunk_blocks(begin, end, block, zero, visit);
   };
   if (threads <= 1) return run_chunk(0, n);
   const auto chunks = static_cast<std::size_t>(threads);
@@ -59,9 +76,7 @@ T parallel_reduce_blocks(std::size_t n, int threads, std::size_t block, const T&
     for (auto k = static_cast<std::size_t>(omp_get_thread_num()); k < chunks; k += team)
       partial[k] = run_chunk(chunk_begin(n, chunks, k), chunk_begin(n, chunks, k + 1));
   }
-  T total = zero;
-  for (std::size_t k = 0; k < chunks; ++k) combine(total, partial[k]);
-  return total;
+  return combine_chunk_partials(partial, chunks, zero, combine);
 }
 
 // sum_i f(i), starting from zero (T: anything with += and copy).

@@ -73,7 +73,30 @@ class ThreadedContactPass {
   // Zeroes (unless request.forces_zeroed) and accumulates p.force and p.torque; advances the contact
   // history by one step of length dt.
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
-                        Real dt, const ThreadedPassRequest& request);
+                        Real dt, const ThreadedPassRequest& request) {
+    return run(p, cell, table, model, dt, request, [](std::size_t, std::size_t, std::size_t) {});
+  }
+  // The same pass, then grain work on the same threads without another
+  // parallel region: after(k, begin, end) for every chunk k of the grain
+  // loops ([begin, end) = chunk_begin(n, threads, k) ..., as
+  // parallel_reduce_blocks cuts them), once every sum of those grains is
+  // complete (Simulation: the second kick). On a VM a parallel region costs
+  // ~3 us of two threads' time (docs/bench.md).
+  template <class After>
+  ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
+                        Real dt, const ThreadedPassRequest& request, After&& after) {
+    return run_chunks(
+        p, table, request,
+        [&](int /*t*/, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
+          if (sink.active())
+            return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
+                                             request.prefetch_rows, sink);
+          NoObserver none;
+          return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
+                                           request.prefetch_rows, none);
+        },
+        after);
+  }
 
   // The same pass, with every contact of thread t's chunk also shown to
   // observers[t] (at least request.threads of them), in pair order. The
@@ -87,12 +110,14 @@ class ThreadedContactPass {
     if (observers.size() < static_cast<std::size_t>(std::max(1, request.threads)))
       throw Error("ThreadedContactPass::run_observed: " + std::to_string(observers.size()) + " observers for " +
                   std::to_string(request.threads) + " threads");
-    return run_chunks(p, table, request,
-                      [&](int t, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
-                        auto both = observe_all(sink, observers[static_cast<std::size_t>(t)]);
-                        return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                                         request.prefetch_rows, both);
-                      });
+    return run_chunks(
+        p, table, request,
+        [&](int t, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
+          auto both = observe_all(sink, observers[static_cast<std::size_t>(t)]);
+          return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
+                                           request.prefetch_rows, both);
+        },
+        [](std::size_t, std::size_t, std::size_t) {});
   }
 
  private:
@@ -108,15 +133,16 @@ class ThreadedContactPass {
 
   // The chunks, their sinks and the reduction; range(t, begin, end, out,
   // sink) runs the contact pass over pairs [begin, end) into out, with
-  // sink recording the network and the deposit, and returns its totals.
-  template <class Range>
+  // sink recording the network and the deposit, and returns its totals;
+  // then after(k, begin, end) per chunk of grains (run).
+  template <class Range, class After>
   ContactPassTotals run_chunks(Particles& p, const ContactTable& table, const ThreadedPassRequest& request,
-                               Range&& range);
+                               Range&& range, After&& after);
 };
 
-template <class Range>
+template <class Range, class After>
 ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTable& table,
-                                                  const ThreadedPassRequest& request, Range&& range) {
+                                                  const ThreadedPassRequest& request, Range&& range, After&& after) {
   const std::size_t n = p.size(), pairs = table.size();
   const int threads = std::max(1, request.threads);
   const ConductionInPass& heat = request.conduction;
@@ -141,7 +167,12 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
         std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
         std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
       }
-      if (conduct) request.heat_sums->assign(stride * n, 0.0);
+      if (conduct) {  // (in place when sized: a caller may hold the pointer, Simulation's fused thermal step)
+        if (request.heat_sums->size() == stride * n)
+          std::fill(request.heat_sums->begin(), request.heat_sums->end(), 0.0);
+        else
+          request.heat_sums->assign(stride * n, 0.0);
+      }
       out = {p.force.data(), p.torque.data(), conduct ? request.heat_sums->data() : nullptr};
       sink = {request.network, request.heat_deposit ? request.heat_deposit->data() : nullptr};
     } else {
@@ -174,6 +205,7 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
 
   if (threads == 1) {
     run_thread(0);
+    after(std::size_t{0}, std::size_t{0}, n);
     return scratch_[0].totals;
   }
 #pragma omp parallel num_threads(threads)
@@ -191,7 +223,8 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     const auto T = static_cast<std::size_t>(threads);
     for (int t = omp_get_thread_num(); t < threads; t += team) {
       const auto k0 = static_cast<std::size_t>(t);
-      for (std::size_t i = chunk_begin(n, T, k0); i < chunk_begin(n, T, k0 + 1); ++i) {
+      const std::size_t grains_begin = chunk_begin(n, T, k0), grains_end = chunk_begin(n, T, k0 + 1);
+      for (std::size_t i = grains_begin; i < grains_end; ++i) {
         for (std::size_t k = 1; k < T; ++k) {
           Scratch& s = scratch_[k];
           if (i < s.low) continue;  // untouched by chunk k
@@ -211,6 +244,7 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
           }
         }
       }
+      after(k0, grains_begin, grains_end);
     }
   }
   ContactPassTotals totals = scratch_[0].totals;
