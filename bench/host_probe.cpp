@@ -11,15 +11,18 @@
 //     (they stream the grains' arrays from memory, docs/bench.md "Which
 //     misses grow").
 //   - with --sync, instead: us per OpenMP fork/join and per barrier of a
-//     team of all the cores' threads: what the two-thread rows pay per
-//     synchronisation (about 7 per step, docs/bench.md); on a VM it depends on
-//     where the host has put the vCPUs, and it is not seen by the other two.
+//     team of all the cores' threads, what the two-thread rows pay per
+//     synchronisation (about 7 per step, docs/bench.md), and ns per round
+//     trip of a cache line between two threads: on a VM it tells where the
+//     host has put the vCPUs (one core complex or two), which the per-core
+//     figures cannot see.
 // Usage: granheat_host_probe [--sync] [repetitions=5]; prints the min and the
 // max of each.
 #include <omp.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -84,9 +87,37 @@ SyncCost sync_cost(int threads, int rounds) {
   return c;
 }
 
+// ns per round trip of a cache line between two threads (each waits for the
+// other's store): on a VM, whether the host has put the two vCPUs on one
+// core complex sharing an L3 or on two; the contact pass's reduction and the
+// grain loops move lines between the threads at every step.
+double round_trip_ns(long rounds) {
+  alignas(64) std::atomic<long> turn{0};
+  double ns = 0.0;
+#pragma omp parallel num_threads(2)
+  {
+    const bool first = omp_get_thread_num() == 0;
+#pragma omp barrier
+    const auto start = std::chrono::steady_clock::now();
+    for (long r = 0; r < rounds; ++r) {
+      if (first) {
+        turn.store(2 * r + 1, std::memory_order_release);
+        while (turn.load(std::memory_order_acquire) != 2 * r + 2) {
+        }
+      } else {
+        while (turn.load(std::memory_order_acquire) != 2 * r + 1) {
+        }
+        turn.store(2 * r + 2, std::memory_order_release);
+      }
+    }
+    if (first) ns = 1e9 * seconds_since(start) / static_cast<double>(rounds);
+  }
+  return ns;
+}
+
 int sync_probe(int repetitions) {
   const int threads = std::max(2, omp_get_num_procs());
-  double fork_min = 1e30, fork_max = 0.0, barrier_min = 1e30, barrier_max = 0.0;
+  double fork_min = 1e30, fork_max = 0.0, barrier_min = 1e30, barrier_max = 0.0, trip_min = 1e30, trip_max = 0.0;
   (void)sync_cost(threads, 1000);  // the team exists before the timing
   for (int r = 0; r < repetitions; ++r) {
     const SyncCost c = sync_cost(threads, 50'000);
@@ -94,9 +125,14 @@ int sync_probe(int repetitions) {
     fork_max = std::max(fork_max, c.fork_join_us);
     barrier_min = std::min(barrier_min, c.barrier_us);
     barrier_max = std::max(barrier_max, c.barrier_us);
+    const double trip = round_trip_ns(200'000);
+    trip_min = std::min(trip_min, trip);
+    trip_max = std::max(trip_max, trip);
   }
-  std::printf("threads=%d fork_join_us_min=%.3f fork_join_us_max=%.3f barrier_us_min=%.3f barrier_us_max=%.3f\n",
-              threads, fork_min, fork_max, barrier_min, barrier_max);
+  std::printf(
+      "threads=%d fork_join_us_min=%.3f fork_join_us_max=%.3f barrier_us_min=%.3f barrier_us_max=%.3f "
+      "round_trip_ns_min=%.0f round_trip_ns_max=%.0f\n",
+      threads, fork_min, fork_max, barrier_min, barrier_max, trip_min, trip_max);
   return 0;
 }
 

@@ -157,7 +157,8 @@ fi
 # of 5; about 0.34 on an idle Zen 3 core of this VM, 0.28 on Zen 5, more when other guests take cycles),
 # and the memory bandwidth left to them (GB/s of a 256 MiB streaming read: the 1e5
 # rows stream from memory); then what an OpenMP fork/join and a barrier of all the
-# cores cost (--sync: the two-thread rows pay about 7 of them per step).
+# cores cost (--sync: the two-thread rows pay about 7 of them per step) and the
+# round trip of a cache line between two threads (where the host put the vCPUs).
 PROBE=$BUILD_DIR/granheat_host_probe
 host_probe() {
   if [[ ! -x $PROBE ]]; then echo "n/a (no $PROBE)"; return; fi
@@ -168,7 +169,7 @@ host_probe() {
   done
   local sync
   sync=$(taskset -c "0-$(($(nproc) - 1))" "$PROBE" --sync 5 2>/dev/null |
-    sed 's/threads=\([^ ]*\) fork_join_us_min=\([^ ]*\) fork_join_us_max=\([^ ]*\) barrier_us_min=\([^ ]*\) barrier_us_max=\(.*\)/\1 threads: fork\/join \2 - \3 us, barrier \4 - \5 us/')
+    sed 's/threads=\([^ ]*\) fork_join_us_min=\([^ ]*\) fork_join_us_max=\([^ ]*\) barrier_us_min=\([^ ]*\) barrier_us_max=\([^ ]*\) round_trip_ns_min=\([^ ]*\) round_trip_ns_max=\(.*\)/\1 threads: fork\/join \2 - \3 us, barrier \4 - \5 us, cache-line round trip \6 - \7 ns/')
   echo "${out% } (ns per dependent add and GB/s read from memory, min - max of 5; ~0.34 ns on an idle core of the Zen 3 VM, ~0.28 on the Zen 5 one);" \
     "OpenMP ${sync:-sync n/a}"
 }
