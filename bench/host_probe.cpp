@@ -12,7 +12,7 @@
 //     misses grow").
 //   - with --sync, instead: us per OpenMP fork/join and per barrier of a
 //     team of all the cores' threads, what the two-thread rows pay per
-//     synchronisation (about 7 per step, docs/bench.md), and ns per round
+//     synchronisation (two regions and a barrier per step, docs/bench.md), and ns per round
 //     trip of a cache line between two threads: on a VM it tells where the
 //     host has put the vCPUs (one core complex or two), which the per-core
 //     figures cannot see.

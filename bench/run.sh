@@ -157,7 +157,7 @@ fi
 # of 5; about 0.34 on an idle Zen 3 core of this VM, 0.28 on Zen 5, more when other guests take cycles),
 # and the memory bandwidth left to them (GB/s of a 256 MiB streaming read: the 1e5
 # rows stream from memory); then what an OpenMP fork/join and a barrier of all the
-# cores cost (--sync: the two-thread rows pay about 7 of them per step) and the
+# cores cost (--sync: a two-thread step has two regions and a barrier) and the
 # round trip of a cache line between two threads (where the host put the vCPUs).
 PROBE=$BUILD_DIR/granheat_host_probe
 host_probe() {
