@@ -405,12 +405,12 @@ ContactPassTotals Simulation::advance(std::vector<PassMeasurement>* measured) {
       totals = pass_.run_observed(particles_, cell_, table_, model_, dt_, request, *measured);
     } else if (kick_in_pass) {
       kick_partials_.resize(static_cast<std::size_t>(std::max(1, threads_)));
-      const FusedThermalStep* thermal = fold ? &fused : nullptr;
+      const FusedThermalStep* fused_step = fold ? &fused : nullptr;
       totals = pass_.run(
           particles_, cell_, table_, model_, dt_, request, [&](std::size_t k, std::size_t begin, std::size_t end) {
             kick_partials_[k] = reduce_chunk_blocks(
                 begin, end, detail::kGrainBlock, KickSums{},
-                [&](std::size_t b, std::size_t e, KickSums& partial) { kick_block(b, e, thermal, partial); });
+                [&](std::size_t b, std::size_t e, KickSums& partial) { kick_block(b, e, fused_step, partial); });
           });
     } else {
       totals = pass_.run(particles_, cell_, table_, model_, dt_, request);
