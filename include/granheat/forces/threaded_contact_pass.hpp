@@ -131,6 +131,12 @@ class ThreadedContactPass {
   };
   std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
 
+  // to[c] += from[c], then from[c] = 0, for c < count (the reduction).
+  static void add_and_clear(Real* to, Real* from, std::size_t count) {
+    for (std::size_t c = 0; c < count; ++c) to[c] += from[c];
+    std::fill(from, from + count, 0.0);
+  }
+
   // The chunks, their sinks and the reduction; range(t, begin, end, out,
   // sink) runs the contact pass over pairs [begin, end) into out, with
   // sink recording the network and the deposit, and returns its totals;
@@ -224,25 +230,19 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     for (int t = omp_get_thread_num(); t < threads; t += team) {
       const auto k0 = static_cast<std::size_t>(t);
       const std::size_t grains_begin = chunk_begin(n, T, k0), grains_end = chunk_begin(n, T, k0 + 1);
-      for (std::size_t i = grains_begin; i < grains_end; ++i) {
-        for (std::size_t k = 1; k < T; ++k) {
-          Scratch& s = scratch_[k];
-          if (i < s.low) continue;  // untouched by chunk k
-          p.force[i] += s.force[i];
-          p.torque[i] += s.torque[i];
-          s.force[i].setZero();
-          s.torque[i].setZero();
-          if (conduct) {
-            for (std::size_t c = stride * i; c < stride * (i + 1); ++c) {
-              (*request.heat_sums)[c] += s.heat_sums[c];
-              s.heat_sums[c] = 0.0;
-            }
-          }
-          if (request.heat_deposit) {
-            (*request.heat_deposit)[i] += s.deposit[i];
-            s.deposit[i] = 0.0;
-          }
-        }
+      // Chunk by chunk, each as flat arrays of numbers (loops that
+      // vectorize): every number still gains the chunks' sums in chunk order.
+      for (std::size_t k = 1; k < T; ++k) {
+        Scratch& s = scratch_[k];
+        const std::size_t lo = std::max(grains_begin, s.low);  // below s.low: untouched by chunk k
+        if (lo >= grains_end) continue;
+        add_and_clear(p.force.data()->data() + 3 * lo, s.force.data()->data() + 3 * lo, 3 * (grains_end - lo));
+        add_and_clear(p.torque.data()->data() + 3 * lo, s.torque.data()->data() + 3 * lo, 3 * (grains_end - lo));
+        if (conduct)
+          add_and_clear(request.heat_sums->data() + stride * lo, s.heat_sums.data() + stride * lo,
+                        stride * (grains_end - lo));
+        if (request.heat_deposit)
+          add_and_clear(request.heat_deposit->data() + lo, s.deposit.data() + lo, grains_end - lo);
       }
       after(k0, grains_begin, grains_end);
     }
