@@ -49,6 +49,11 @@ inline constexpr std::size_t kPrefetchRowsFromGrains = 30000;
 
 namespace detail {
 
+// Grain work after the pass that does nothing (ThreadedContactPass::run).
+struct NoGrainWork {
+  void operator()(std::size_t /*chunk*/, std::size_t /*begin*/, std::size_t /*end*/) const {}
+};
+
 // What every thread's chunk records besides its sums: the network and the
 // heat deposit (into the thread's own arrays). Alone, it never needs the
 // stored elastic energy (ContactRecord::elastic_energy stays 0).
@@ -74,7 +79,7 @@ class ThreadedContactPass {
   // history by one step of length dt.
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
                         Real dt, const ThreadedPassRequest& request) {
-    return run(p, cell, table, model, dt, request, [](std::size_t, std::size_t, std::size_t) {});
+    return run(p, cell, table, model, dt, request, detail::NoGrainWork{});
   }
   // The same pass, then grain work on the same threads without another
   // parallel region: after(k, begin, end) for every chunk k of the grain
@@ -117,7 +122,7 @@ class ThreadedContactPass {
           return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
                                            request.prefetch_rows, both);
         },
-        [](std::size_t, std::size_t, std::size_t) {});
+        detail::NoGrainWork{});
   }
 
  private:
@@ -220,18 +225,17 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     const int team = omp_get_num_threads();
     for (int t = omp_get_thread_num(); t < threads; t += team) run_thread(t);
 #pragma omp barrier
-    // Add the other threads' sums in thread order, grain by grain, each
-    // grain by the thread whose chunk of the grain loops (chunk_begin) holds
-    // it: the lines then stay on the core that kicks the grain next, instead
-    // of crossing to the other one twice (on a VM whose vCPUs sit on two
-    // core complexes a line takes ~200 ns each way, docs/bench.md). No
-    // barrier after it: the end of the region is one.
+    // Add the other threads' sums, each grain by the thread whose chunk of
+    // the grain loops (chunk_begin) holds it: the lines then stay on the
+    // core that kicks the grain next, instead of crossing to the other one
+    // twice (on a VM whose vCPUs sit on two core complexes a line takes
+    // ~200 ns each way, docs/bench.md). Scratch by scratch, as flat arrays of
+    // numbers (loops that vectorize): every number gains the chunks' sums in
+    // chunk order. No barrier after it: the end of the region is one.
     const auto T = static_cast<std::size_t>(threads);
     for (int t = omp_get_thread_num(); t < threads; t += team) {
       const auto k0 = static_cast<std::size_t>(t);
       const std::size_t grains_begin = chunk_begin(n, T, k0), grains_end = chunk_begin(n, T, k0 + 1);
-      // Chunk by chunk, each as flat arrays of numbers (loops that
-      // vectorize): every number still gains the chunks' sums in chunk order.
       for (std::size_t k = 1; k < T; ++k) {
         Scratch& s = scratch_[k];
         const std::size_t lo = std::max(grains_begin, s.low);  // below s.low: untouched by chunk k
