@@ -1,0 +1,17 @@
+"""granheat validation report (validation/report.py is the entry point).
+
+Modules, in the order the report is built:
+
+    runs     read the sweeps' run outputs (h5py) into run dicts: derived
+             series, steady statistics, drift, snapshot analysis
+    stats    steady-state means and autocorrelation-corrected errors, tensor
+             eigen-decompositions, power-law fits
+    network  steady temperature field of a frozen contact network, k_steady
+    recount  independent contact recount (Lees-Edwards images) and k_sum /
+             sigma from it
+    claims   the claims table, one function per claim group; eq. 14 collapse
+    figures  the PNG figures
+    writer   REPORT.md
+    text     number and Markdown table formatting
+    cli      command line (main)
+"""
