@@ -25,7 +25,7 @@ PACKAGES=(
   libeigen3-dev libsundials-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
   libgtest-dev googletest
   clang clang-tidy clang-format cppcheck libclang-rt-14-dev libomp-dev
-  python3-h5py python3-matplotlib python3-numpy hdf5-tools
+  python3-h5py python3-matplotlib python3-numpy python3-scipy hdf5-tools
 )
 
 log() { printf '[setup] %s\n' "$*" >&2; }

@@ -6,7 +6,8 @@ Modules, in the order the report is built:
              series, steady statistics, drift, snapshot analysis
     stats    steady-state means and autocorrelation-corrected errors, tensor
              eigen-decompositions, power-law fits
-    network  steady temperature field of a frozen contact network, k_steady
+    network  steady temperature field of a frozen contact network
+             (scipy.sparse), k_steady
     recount  independent contact recount (Lees-Edwards images) and k_sum /
              sigma from it
     claims   the claims table, one function per claim group; eq. 14 collapse

@@ -89,13 +89,13 @@ def steady_network_ratios(s, ks):
     a = np.asarray(s["contacts/contact_radius"][()], dtype=float)
     V = float(s.attrs["Lx"] * s.attrs["Ly"] * s.attrs["Lz"])
     n = int(s["diameters"].shape[0])
-    kst, iters = steady_network_k(n, pairs, branch, 2.0 * a * ks, V)
+    kst, info = steady_network_k(n, pairs, branch, 2.0 * a * ks, V)
     ksum = np.asarray(s["k_sum"][()], dtype=float)
     s1, s2, _, _, _ = shear_plane(kst)
     k1, k2, _, _, _ = shear_plane(ksum)
     out = dict(snap_ratio1=s1 / k1, snap_ratio2=s2 / k2,
                snap_dirichlet=max_generalised_ratio(kst[None], ksum[None])[0],
-               snap_strain=float(s.attrs["strain"]), cg_iters=iters)
+               snap_strain=float(s.attrs["strain"]), network_residual=info["residual"])
     if "k_direct" in s:
         d1, d2, _, _, _ = shear_plane(np.asarray(s["k_direct"][()], dtype=float))
         out["snap_dyn_over_steady1"] = d1 / s1
@@ -104,7 +104,7 @@ def steady_network_ratios(s, ks):
 
 
 SNAP_KEYS = ("snap_ratio1", "snap_ratio2", "snap_dirichlet", "snap_dyn_over_steady1", "snap_dyn_over_steady2",
-             "snap_strain", "cg_iters")
+             "snap_strain", "network_residual")
 
 
 def analyse_snapshots(f, steady_from, ks, recount, shear_rate=math.nan):
