@@ -8,8 +8,8 @@ Modules, in the order the report is built:
              eigen-decompositions, power-law fits
     network  steady temperature field of a frozen contact network
              (scipy.sparse), k_steady
-    recount  independent contact recount (Lees-Edwards images) and k_sum /
-             sigma from it
+    recount  independent contact recount (scipy.spatial.cKDTree, Lees-Edwards
+             images) and k_sum / sigma from it; brute-force reference
     claims   the claims table, one function per claim group; eq. 14 collapse
     figures  the PNG figures
     writer   REPORT.md
