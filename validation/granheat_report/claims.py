@@ -454,8 +454,8 @@ def claim_recount(C, c):
     names = [r["name"] for r in c.ok_runs if "recount" in r.get("snap", {})]
     bad = [n for n, q in zip(names, rc)
            if q["only_mine"] or q["only_file"] or q["ksum_rel"] > 1e-9 or q["sigma_rel"] > 1e-9]
-    C.add("M", "measurement pipeline: brute-force recount of the contacts (Lees-Edwards images), k_sum (eq. 8) "
-               "and sigma (eq. 5) from the last snapshot of every run",
+    C.add("M", "measurement pipeline: independent recount of the contacts (k-d tree, Lees-Edwards images), k_sum "
+               "(eq. 8) and sigma (eq. 5) from the last snapshot of every run",
           f"{len(rc) - len(bad)} of {len(rc)} runs identical contact sets; max relative difference k_sum "
           f"{max(q['ksum_rel'] for q in rc):.1e}, sigma {max(q['sigma_rel'] for q in rc):.1e}",
           "same contacts, differences <= 1e-9", PASS if not bad else FAIL,

@@ -63,7 +63,7 @@ def header(a, complete, partial, allruns, ref_run, ref, lag_runs):
 
 def claims_section(claims):
     L = ["## Claims (PHYSICS.md 7)\n"]
-    L.append("Tolerances are written in `evaluate_claims()` of `validation/report.py` (three were refined after the "
+    L.append("Tolerances are written in the claim functions of `validation/granheat_report/claims.py` (three were refined after the "
              "first runs, each said in its row or in docs/validation.md); ± values are one autocorrelation-corrected "
              "standard error of the steady mean (Sokal window). Threshold tests (x within a tolerance): PASS when "
              "x ± 2 SE is inside, FAIL when x ± 2 SE is outside, INCONCLUSIVE when the statistics do not decide. "
