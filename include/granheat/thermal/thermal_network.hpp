@@ -30,6 +30,15 @@ struct ThermalNetwork {
     branch.insert(branch.end(), o.branch.begin(), o.branch.end());
   }
   [[nodiscard]] std::size_t size() const { return first.size(); }
+  // 1 for the grains (of n) with at least one conducting contact.
+  [[nodiscard]] std::vector<char> conducting_grains(std::size_t n) const {
+    std::vector<char> c(n, 0);
+    for (std::size_t k = 0; k < size(); ++k) {
+      c[first[k]] = 1;
+      c[second[k]] = 1;
+    }
+    return c;
+  }
 };
 
 }  // namespace granheat
