@@ -38,6 +38,8 @@ struct ThermalStats {
   long jacobian_products = 0;  // cvode gmres: J v products
 };
 
+class ExplicitThermalIntegrator;
+
 class ThermalIntegrator {
  public:
   virtual ~ThermalIntegrator() = default;
@@ -46,6 +48,8 @@ class ThermalIntegrator {
   virtual void advance(ThermalState& state, const ThermalNetwork& network, const std::vector<Vec3>& positions,
                        const std::vector<Vec3>& advection, Real dt) = 0;
   [[nodiscard]] virtual std::string name() const = 0;
+  // The integrator that also takes the contact pass's fused step (the explicit one), or null.
+  [[nodiscard]] virtual ExplicitThermalIntegrator* fused_stepper() { return nullptr; }
   [[nodiscard]] const ThermalStats& stats() const { return stats_; }
 
  protected:
@@ -93,6 +97,7 @@ class ExplicitThermalIntegrator final : public ThermalIntegrator {
   void advance(ThermalState& s, const ThermalNetwork& net, const std::vector<Vec3>& x,
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "explicit"; }
+  [[nodiscard]] ExplicitThermalIntegrator* fused_stepper() override { return this; }
   // One forward-Euler step with the conductive inflows and conductance sums
   // the contact pass accumulated for the current theta (ConductionInPass,
   // HeatSums layout), no pass over the network, in parts: begin_fused_step
