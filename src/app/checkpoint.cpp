@@ -10,140 +10,169 @@ namespace granheat {
 
 namespace {
 
-std::vector<double> flatten(const std::vector<Vec3>& v) {
-  std::vector<double> out;
-  out.reserve(3 * v.size());
-  for (const Vec3& x : v) out.insert(out.end(), {x.x(), x.y(), x.z()});
-  return out;
-}
+// The two sides of the checkpoint's field lists (Particles::fields,
+// ContactTable::fields, ThermalState::state_fields, Simulation::state_fields):
+// arrays are datasets (Vec3 arrays as rows of 3, integers as int64), scalars
+// attributes of the group.
+struct Writer {
+  io::Hdf5File& f;
+  std::string group;
 
-std::vector<Vec3> unflatten(const std::vector<double>& a, std::size_t n, const std::string& what) {
-  if (a.size() != 3 * n)
-    throw IoError("checkpoint: " + what + " holds " + std::to_string(a.size()) + " values, expected " +
-                  std::to_string(3 * n));
-  std::vector<Vec3> v(n);
-  for (std::size_t i = 0; i < n; ++i) v[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
-  return v;
-}
+  [[nodiscard]] std::string path(const char* name) const { return group + "/" + name; }
+  [[nodiscard]] Writer sub(const char* name) const { return {f, path(name)}; }
+  void array(const char* name, const std::vector<Vec3>& v, std::size_t /*count*/) {
+    std::vector<double> flat;
+    flat.reserve(3 * v.size());
+    for (const Vec3& x : v) flat.insert(flat.end(), {x.x(), x.y(), x.z()});
+    f.write_dataset(path(name), flat, {static_cast<std::uint64_t>(v.size()), 3});
+  }
+  void array(const char* name, const std::vector<Real>& v, std::size_t /*count*/) {
+    f.write_dataset(path(name), v, {static_cast<std::uint64_t>(v.size())});
+  }
+  template <class Int>
+  void array(const char* name, const std::vector<Int>& v, std::size_t /*count*/, std::int64_t /*max*/ = 0) {
+    const std::vector<std::int64_t> w(v.begin(), v.end());
+    f.write_dataset(path(name), w, {static_cast<std::uint64_t>(w.size())});
+  }
+  void scalar(const char* name, const Vec3& v) { array(name, std::vector<Vec3>{v}, 1); }
+  void scalar(const char* name, Real x) { f.set_attribute(group, name, x); }
+  void scalar(const char* name, long x) { f.set_attribute(group, name, static_cast<std::int64_t>(x)); }
+  void scalar_or(const char* name, long x, long /*absent*/) { scalar(name, x); }
+  void scalar(const char* name, bool x) { f.set_attribute(group, name, static_cast<std::int64_t>(x ? 1 : 0)); }
+  void scalar(const char* name, SimulationPhase x) { f.set_attribute(group, name, static_cast<std::int64_t>(x)); }
+};
 
-void write_vec3(io::Hdf5File& f, const std::string& path, const std::vector<Vec3>& v) {
-  f.write_dataset(path, flatten(v), {static_cast<std::uint64_t>(v.size()), 3});
-}
-void write_reals(io::Hdf5File& f, const std::string& path, const std::vector<Real>& v) {
-  f.write_dataset(path, v, {static_cast<std::uint64_t>(v.size())});
-}
-template <class Int>
-void write_ints(io::Hdf5File& f, const std::string& path, const std::vector<Int>& v) {
-  const std::vector<std::int64_t> w(v.begin(), v.end());
-  f.write_dataset(path, w, {static_cast<std::uint64_t>(w.size())});
-}
-std::vector<Real> read_reals(const io::Hdf5File& f, const std::string& path, std::size_t n) {
-  std::vector<Real> v = f.read_double(path);
-  if (v.size() != n)
-    throw IoError("checkpoint: " + path + " holds " + std::to_string(v.size()) + " values, expected " +
-                  std::to_string(n));
-  return v;
-}
-template <class Int>
-std::vector<Int> read_ints(const io::Hdf5File& f, const std::string& path, std::size_t n, std::int64_t max) {
-  const std::vector<std::int64_t> w = f.read_int(path);
-  if (w.size() != n)
-    throw IoError("checkpoint: " + path + " holds " + std::to_string(w.size()) + " values, expected " +
-                  std::to_string(n));
-  for (const std::int64_t x : w)
-    if (x < 0 || x > max) throw IoError("checkpoint: " + path + " holds the out-of-range value " + std::to_string(x));
-  return std::vector<Int>(w.begin(), w.end());
-}
+struct Reader {
+  const io::Hdf5File& f;
+  std::string group;
+
+  [[nodiscard]] std::string path(const char* name) const { return group + "/" + name; }
+  [[nodiscard]] Reader sub(const char* name) const { return {f, path(name)}; }
+  [[nodiscard]] std::vector<double> values(const char* name, std::size_t count) const {
+    std::vector<double> v = f.read_double(path(name));
+    if (v.size() != count)
+      throw IoError("checkpoint: " + path(name) + " holds " + std::to_string(v.size()) + " values, expected " +
+                    std::to_string(count));
+    return v;
+  }
+  void array(const char* name, std::vector<Vec3>& v, std::size_t count) const {
+    const std::vector<double> a = values(name, 3 * count);
+    v.resize(count);
+    for (std::size_t i = 0; i < count; ++i) v[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+  }
+  void array(const char* name, std::vector<Real>& v, std::size_t count) const { v = values(name, count); }
+  template <class Int>
+  void array(const char* name, std::vector<Int>& v, std::size_t count,
+             std::int64_t max = std::numeric_limits<Int>::max()) const {
+    const std::vector<std::int64_t> w = f.read_int(path(name));
+    if (w.size() != count)
+      throw IoError("checkpoint: " + path(name) + " holds " + std::to_string(w.size()) + " values, expected " +
+                    std::to_string(count));
+    for (const std::int64_t x : w)
+      if (x < 0 || x > max)
+        throw IoError("checkpoint: " + path(name) + " holds the out-of-range value " + std::to_string(x));
+    v.assign(w.begin(), w.end());
+  }
+  void scalar(const char* name, Vec3& v) const {
+    std::vector<Vec3> one;
+    array(name, one, 1);
+    v = one[0];
+  }
+  void scalar(const char* name, Real& x) const { x = f.read_attribute_double(group, name); }
+  void scalar(const char* name, long& x) const { x = static_cast<long>(f.read_attribute_int(group, name)); }
+  // absent: the value of a checkpoint written before the attribute existed.
+  void scalar_or(const char* name, long& x, long absent) const {
+    x = f.has_attribute(group, name) ? static_cast<long>(f.read_attribute_int(group, name)) : absent;
+  }
+  void scalar(const char* name, bool& x) const { x = f.read_attribute_int(group, name) != 0; }
+  void scalar(const char* name, SimulationPhase& x) const {
+    const std::int64_t phase = f.read_attribute_int(group, name);
+    if (phase < 0 || phase > static_cast<std::int64_t>(SimulationPhase::Shear))
+      throw IoError("checkpoint: unknown phase " + std::to_string(phase));
+    x = static_cast<SimulationPhase>(phase);
+  }
+};
+
+// The cell's state (LeesEdwardsCell keeps its own invariants: it is read
+// into this and built from it).
+struct CellState {
+  Vec3 lengths = Vec3::Ones(), length_rate = Vec3::Zero();
+  Real shear_offset = 0.0, shear_rate = 0.0;
+
+  template <class Self, class Fields>
+  static void fields(Self& c, Fields& f) {
+    f.scalar("lengths", c.lengths);
+    f.scalar("length_rate", c.length_rate);
+    f.scalar("shear_offset", c.shear_offset);
+    f.scalar("shear_rate", c.shear_rate);
+  }
+  static CellState of(const LeesEdwardsCell& cell) {
+    return {cell.lengths(), cell.length_rate(), cell.shear_offset(), cell.shear_rate()};
+  }
+  [[nodiscard]] LeesEdwardsCell cell() const {
+    LeesEdwardsCell cell(lengths, shear_rate);
+    cell.set_shear_offset(shear_offset);
+    cell.set_length_rate(length_rate);
+    return cell;
+  }
+};
 
 Particles read_particles(const io::Hdf5File& f, const std::string& g) {
-  std::vector<std::uint64_t> shape;
-  const std::vector<double> d = f.read_double(g + "/diameter", &shape);
-  const std::size_t n = d.size();
+  const std::size_t n = f.read_double(g + "/diameter").size();
   if (n == 0) throw IoError("checkpoint: no grains in " + g);
   Particles p;
-  p.diameter = d;
-  p.id = read_ints<Index>(f, g + "/id", n, std::numeric_limits<Index>::max());
-  p.position = unflatten(f.read_double(g + "/position"), n, "position");
-  p.velocity = unflatten(f.read_double(g + "/velocity"), n, "velocity");
-  p.angular_velocity = unflatten(f.read_double(g + "/angular_velocity"), n, "angular_velocity");
-  p.force = unflatten(f.read_double(g + "/force"), n, "force");
-  p.torque = unflatten(f.read_double(g + "/torque"), n, "torque");
-  p.mass = read_reals(f, g + "/mass", n);
-  p.inertia = read_reals(f, g + "/inertia", n);
-  p.conductivity = read_reals(f, g + "/conductivity", n);
-  p.heat_capacity = read_reals(f, g + "/heat_capacity", n);
+  Reader in{f, g};
+  Particles::fields(p, in, n);
   return p;
 }
 
 LeesEdwardsCell read_cell(const io::Hdf5File& f, const std::string& g) {
-  const auto l = unflatten(f.read_double(g + "/lengths"), 1, "lengths");
-  const auto rate = unflatten(f.read_double(g + "/length_rate"), 1, "length_rate");
-  LeesEdwardsCell cell(l[0], f.read_attribute_double(g, "shear_rate"));
-  cell.set_shear_offset(f.read_attribute_double(g, "shear_offset"));
-  cell.set_length_rate(rate[0]);
-  return cell;
+  CellState c;
+  Reader in{f, g};
+  CellState::fields(c, in);
+  return c.cell();
 }
 
 }  // namespace
 
+// Everything a restored simulation needs to continue bitwise, listed once.
+template <class Self, class Fields>
+void Simulation::state_fields(Self& self, Fields& f) {
+  f.scalar("phase", self.phase_);
+  f.scalar("time_step", self.dt_);
+  f.scalar("time", self.time_);
+  f.scalar("strain", self.strain_);
+  f.scalar("steps", self.steps_);
+  f.scalar_or("last_sort_step", self.last_sort_step_, self.steps_);  // (absent: counted from the restored step)
+  f.scalar("total_shear_displacement", self.total_shear_displacement_);
+  f.scalar("compression_rate", self.compression_rate_);
+  f.scalar("last_sigma_yy", self.last_sigma_yy_);
+  f.scalar("last_pressure", self.last_pressure_);
+  f.scalar("control_mass", self.control_.mass);
+  f.scalar("control_stiffness", self.control_.stiffness);
+  f.scalar("external_work", self.budget_.external_work);
+  f.scalar("heat_generated", self.budget_.heat_generated);
+  f.scalar("last_power", self.budget_.last_power);
+  f.scalar("has_last_power", self.budget_.has_last_power);
+  if (!self.thermal_.enabled()) return;
+  auto thermal = f.sub("thermal");
+  ThermalState::state_fields(self.thermal_.state(), thermal);
+  const std::size_t n = self.particles_.size();
+  thermal.array("heat_deposit", self.heating_.heat_deposit(), n);
+  if (!self.thermal_.reference_diameter().empty())
+    thermal.array("reference_diameter", self.thermal_.reference_diameter(), n);
+}
+
 void Simulation::save_state(io::Hdf5File& f, const std::string& g) const {
-  const Particles& p = particles_;
-  const std::string pg = g + "/particles";
-  write_ints(f, pg + "/id", p.id);
-  write_vec3(f, pg + "/position", p.position);
-  write_vec3(f, pg + "/velocity", p.velocity);
-  write_vec3(f, pg + "/angular_velocity", p.angular_velocity);
-  write_vec3(f, pg + "/force", p.force);
-  write_vec3(f, pg + "/torque", p.torque);
-  write_reals(f, pg + "/diameter", p.diameter);
-  write_reals(f, pg + "/mass", p.mass);
-  write_reals(f, pg + "/inertia", p.inertia);
-  write_reals(f, pg + "/conductivity", p.conductivity);
-  write_reals(f, pg + "/heat_capacity", p.heat_capacity);
-
-  const std::string cg = g + "/cell";
-  write_vec3(f, cg + "/lengths", {cell_.lengths()});
-  write_vec3(f, cg + "/length_rate", {cell_.length_rate()});
-  f.set_attribute(cg, "shear_offset", cell_.shear_offset());
-  f.set_attribute(cg, "shear_rate", cell_.shear_rate());
-
-  const std::string tg = g + "/contacts";
-  write_ints(f, tg + "/first", table_.first);
-  write_ints(f, tg + "/second", table_.second);
-  write_vec3(f, tg + "/tangential_displacement", table_.tangential_displacement);
-  write_vec3(f, tg + "/rolling_angle", table_.rolling_angle);
-  write_reals(f, tg + "/twist_angle", table_.twist_angle);
-  write_reals(f, tg + "/contact_radius", table_.contact_radius);
-
-  f.set_attribute(g, "phase", static_cast<std::int64_t>(phase_));
-  f.set_attribute(g, "time_step", dt_);
-  f.set_attribute(g, "time", time_);
-  f.set_attribute(g, "strain", strain_);
-  f.set_attribute(g, "steps", static_cast<std::int64_t>(steps_));
-  f.set_attribute(g, "last_sort_step", static_cast<std::int64_t>(last_sort_step_));
-  f.set_attribute(g, "total_shear_displacement", total_shear_displacement_);
-  f.set_attribute(g, "compression_rate", compression_rate_);
-  f.set_attribute(g, "last_sigma_yy", last_sigma_yy_);
-  f.set_attribute(g, "last_pressure", last_pressure_);
-  f.set_attribute(g, "control_mass", control_.mass);
-  f.set_attribute(g, "control_stiffness", control_.stiffness);
-  f.set_attribute(g, "external_work", external_work_);
-  f.set_attribute(g, "heat_generated", heat_generated_);
-  f.set_attribute(g, "last_power", last_power_);
-  f.set_attribute(g, "has_last_power", static_cast<std::int64_t>(has_last_power_ ? 1 : 0));
-
-  if (thermal_integrator_) {
-    const std::string hg = g + "/thermal";
-    write_vec3(f, hg + "/gradient", thermal_.gradient);
-    write_reals(f, hg + "/theta", thermal_.theta);
-    write_reals(f, hg + "/capacity", thermal_.capacity);
-    write_reals(f, hg + "/source", thermal_.source);
-    write_ints(f, hg + "/fixed", thermal_.fixed);
-    write_reals(f, hg + "/ambient_conductance", thermal_.ambient_conductance);
-    f.set_attribute(hg, "ambient_temperature", thermal_.ambient_temperature);
-    write_reals(f, hg + "/heat_deposit", heat_deposit_);
-    if (!reference_diameter_.empty()) write_reals(f, hg + "/reference_diameter", reference_diameter_);
-  }
+  Writer out{f, g};
+  auto particles = out.sub("particles");
+  Particles::fields(particles_, particles, particles_.size());
+  CellState cell = CellState::of(cell_);
+  auto cell_group = out.sub("cell");
+  CellState::fields(cell, cell_group);
+  auto contacts = out.sub("contacts");
+  ContactTable::fields(table_, contacts, table_.size(), particles_.size());
+  state_fields(*this, out);
 }
 
 void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
@@ -152,61 +181,19 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   if (saved.size() != n) throw IoError("checkpoint: grain count differs from the simulation's");
   particles_ = std::move(saved);
   cell_ = read_cell(f, g + "/cell");
-
-  const std::string tg = g + "/contacts";
-  const std::size_t m = f.read_int(tg + "/first").size();
-  const auto max_index = static_cast<std::int64_t>(n) - 1;
-  table_.first = read_ints<Index>(f, tg + "/first", m, max_index);
-  table_.second = read_ints<Index>(f, tg + "/second", m, max_index);
-  table_.tangential_displacement = unflatten(f.read_double(tg + "/tangential_displacement"), m, "history");
-  table_.rolling_angle = unflatten(f.read_double(tg + "/rolling_angle"), m, "history");
-  table_.twist_angle = read_reals(f, tg + "/twist_angle", m);
-  table_.contact_radius = read_reals(f, tg + "/contact_radius", m);
-
-  const std::int64_t phase = f.read_attribute_int(g, "phase");
-  if (phase < 0 || phase > static_cast<std::int64_t>(SimulationPhase::Shear))
-    throw IoError("checkpoint: unknown phase " + std::to_string(phase));
-  phase_ = static_cast<SimulationPhase>(phase);
-  dt_ = f.read_attribute_double(g, "time_step");
-  time_ = f.read_attribute_double(g, "time");
-  strain_ = f.read_attribute_double(g, "strain");
-  steps_ = static_cast<long>(f.read_attribute_int(g, "steps"));
-  // (checkpoints from before the re-sorting: count from the restored step)
-  last_sort_step_ =
-      f.has_attribute(g, "last_sort_step") ? static_cast<long>(f.read_attribute_int(g, "last_sort_step")) : steps_;
-  total_shear_displacement_ = f.read_attribute_double(g, "total_shear_displacement");
-  compression_rate_ = f.read_attribute_double(g, "compression_rate");
-  last_sigma_yy_ = f.read_attribute_double(g, "last_sigma_yy");
-  last_pressure_ = f.read_attribute_double(g, "last_pressure");
-  control_.mass = f.read_attribute_double(g, "control_mass");
-  control_.stiffness = f.read_attribute_double(g, "control_stiffness");
-  external_work_ = f.read_attribute_double(g, "external_work");
-  heat_generated_ = f.read_attribute_double(g, "heat_generated");
-  last_power_ = f.read_attribute_double(g, "last_power");
-  has_last_power_ = f.read_attribute_int(g, "has_last_power") != 0;
-
-  const std::string hg = g + "/thermal";
-  if (thermal_integrator_ != nullptr) {
-    if (!f.exists(hg)) throw IoError("checkpoint: no thermal state, but the config enables the thermal model");
-    thermal_.gradient = unflatten(f.read_double(hg + "/gradient"), thermal_.fields(), "gradient");
-    thermal_.theta = read_reals(f, hg + "/theta", thermal_.fields() * n);
-    thermal_.capacity = read_reals(f, hg + "/capacity", n);
-    thermal_.source = read_reals(f, hg + "/source", n);
-    thermal_.fixed = read_ints<char>(f, hg + "/fixed", n, 1);
-    thermal_.ambient_conductance = read_reals(f, hg + "/ambient_conductance", n);
-    thermal_.ambient_temperature = f.read_attribute_double(hg, "ambient_temperature");
-    local_terms_known_ = false;
-    heat_deposit_ = read_reals(f, hg + "/heat_deposit", n);
-    if (!reference_diameter_.empty()) {
-      reference_diameter_ = read_reals(f, hg + "/reference_diameter", n);
-      diameters_changed_ = true;
-    }
-  }
+  const Reader in{f, g};
+  const Reader contacts = in.sub("contacts");
+  ContactTable::fields(table_, contacts, f.read_int(g + "/contacts/first").size(), n);
+  if (thermal_.enabled() && !f.exists(g + "/thermal"))
+    throw IoError("checkpoint: no thermal state, but the config enables the thermal model");
+  state_fields(*this, in);
+  thermal_.invalidate_local_terms();
+  if (!thermal_.reference_diameter().empty()) diameters_changed_ = true;
   // The neighbour list is rebuilt: the merge keeps the history of every pair
   // in contact, and pairs not in contact carry none, so the forces (summed
   // in the same sorted pair order) continue bitwise.
   rebuild_neighbors();
-  network_current_ = false;  // recomputed from the restored positions when needed
+  thermal_.recorded(false);  // recomputed from the restored positions when needed
 }
 
 std::string checkpoint_path_for(const std::string& output) { return output + ".ckpt.h5"; }

@@ -24,6 +24,19 @@ struct ContactTable {
 
   [[nodiscard]] std::size_t size() const { return first.size(); }
 
+  // The m pairs (grain indices below `grains`) and their history by name,
+  // for a checkpoint's writer or reader (app/checkpoint.cpp).
+  template <class Self, class Fields>
+  static void fields(Self& t, Fields& f, std::size_t m, std::size_t grains) {
+    const auto last = static_cast<std::int64_t>(grains) - 1;
+    f.array("first", t.first, m, last);
+    f.array("second", t.second, m, last);
+    f.array("tangential_displacement", t.tangential_displacement, m);
+    f.array("rolling_angle", t.rolling_angle, m);
+    f.array("twist_angle", t.twist_angle, m);
+    f.array("contact_radius", t.contact_radius, m);
+  }
+
   // Replace the pair list by (new_first, new_second), both sorted by
   // (first, second), keeping history of surviving pairs. In place, in the
   // arrays' own memory (fresh memory costs a page fault per 4 KB on first

@@ -25,9 +25,26 @@ struct Particles {
   std::vector<Real> mass;
   std::vector<Real> inertia;        // moment of inertia m d^2 / 10 of a solid sphere
   std::vector<Real> conductivity;   // ks of each grain
-  std::vector<Real> heat_capacity;  // C_i = m_i c_p (times the thermal time scale)
+  std::vector<Real> heat_capacity;  // m_i c_p: the grain's heat capacity (the thermal model's C_i, times thermal.time_scale)
 
   [[nodiscard]] std::size_t size() const { return position.size(); }
+
+  // Every per-grain array by name, for a checkpoint's writer or reader
+  // (app/checkpoint.cpp): fields.array(name, array, n) for n grains.
+  template <class Self, class Fields>
+  static void fields(Self& p, Fields& f, std::size_t n) {
+    f.array("id", p.id, n);
+    f.array("position", p.position, n);
+    f.array("velocity", p.velocity, n);
+    f.array("angular_velocity", p.angular_velocity, n);
+    f.array("force", p.force, n);
+    f.array("torque", p.torque, n);
+    f.array("diameter", p.diameter, n);
+    f.array("mass", p.mass, n);
+    f.array("inertia", p.inertia, n);
+    f.array("conductivity", p.conductivity, n);
+    f.array("heat_capacity", p.heat_capacity, n);
+  }
 
   // Appends one grain at rest; mass and inertia from the density.
   void add(const Vec3& x, Real d, Real density, Real ks, Real cp);

@@ -39,6 +39,19 @@ struct ThermalState {
         fixed(n, 0), ambient_conductance(n, 0.0) {}
 
   [[nodiscard]] std::size_t fields() const { return gradient.size(); }
+
+  // Every array and value by name, for a checkpoint's writer or reader
+  // (app/checkpoint.cpp). The fields and grains are the state's own.
+  template <class Self, class Fields>
+  static void state_fields(Self& s, Fields& f) {
+    f.array("gradient", s.gradient, s.fields());
+    f.array("theta", s.theta, s.fields() * s.grains);
+    f.array("capacity", s.capacity, s.grains);
+    f.array("source", s.source, s.grains);
+    f.array("fixed", s.fixed, s.grains, 1);
+    f.array("ambient_conductance", s.ambient_conductance, s.grains);
+    f.scalar("ambient_temperature", s.ambient_temperature);
+  }
   [[nodiscard]] Real* field(std::size_t f) { return theta.data() + f * grains; }
   [[nodiscard]] const Real* field(std::size_t f) const { return theta.data() + f * grains; }
   // Temperature of grain i in field f at position x.
