@@ -12,6 +12,7 @@
 #include <immintrin.h>
 #endif
 
+#include "granheat/cell/lees_edwards_image.hpp"
 #include "granheat/contact/conduction.hpp"
 #include "granheat/core/lane_vec3.hpp"
 #include "granheat/forces/contact_laws.hpp"
@@ -117,13 +118,6 @@ void contact_laws(const ContactModel& model_in, const LawInputs& in, ContactBloc
     contact_laws_loop<Rolling, Twisting, Energy, false>(model, in, b);
 }
 
-// LeesEdwardsCell::nearest_integer (a copy: nothing out of line is shared
-// between the instruction sets).
-[[gnu::always_inline]] inline Real nearest_integer(Real v) {
-  constexpr Real kShift = 0x1.8p52;
-  return (v + kShift) - kShift;
-}
-
 // The touching pairs' slots, grains and geometry (b.pair_touching) at
 // places k = 0, 1, ... in pair order, and their count. Plain copies: every
 // instruction set gives the same block.
@@ -219,9 +213,7 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
   const Index* first = in.first;
   const Index* second = in.second;
   const Real* radius = in.contact_radius;
-  const Real lx = in.length[0], ly = in.length[1], lz = in.length[2];
-  const Real inv_lx = in.inverse_length[0], inv_ly = in.inverse_length[1], inv_lz = in.inverse_length[2];
-  const Real offset = in.shear_offset;
+  const LeesEdwardsImages images = in.images;
   std::int64_t separated = 0;
 #pragma omp simd reduction(| : separated)
   for (std::size_t q = 0; q < pairs; ++q) {
@@ -230,11 +222,7 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
     Real dx = x[xj] - x[xi];
     Real dy = x[xj + 1] - x[xi + 1];
     Real dz = x[xj + 2] - x[xi + 2];
-    const Real k = -nearest_integer(dy * inv_ly);
-    dy += k * ly;
-    dx += k * offset;
-    dx -= lx * nearest_integer(dx * inv_lx);
-    dz -= lz * nearest_integer(dz * inv_lz);
+    const Real k = images.to_nearest(dx, dy, dz);
     const Real dist2 = (dx * dx + dy * dy) + dz * dz;  // as Eigen's squaredNorm
     const Real reach = 0.5 * diameter[i] + 0.5 * diameter[j];
     b.pair_rx[q] = dx;
@@ -278,7 +266,8 @@ void conduction(const ConductionInputs& in, ContactBlock& b) {
     if constexpr (Fields > 0) {
       const Index i = b.i[k], j = b.j[k];
       for (std::size_t f = 0; f < Fields; ++f)
-        row[k * kRow + f] = h * ((gx[f] * b.rx[k] + gy[f] * b.ry[k] + gz[f] * b.rz[k]) + theta[f][j] - theta[f][i]);
+        row[k * kRow + f] = contact::heat_flow(h, LaneVec3{gx[f], gy[f], gz[f]}, LaneVec3{b.rx[k], b.ry[k], b.rz[k]},
+                                               theta[f][j], theta[f][i]);
       row[k * kRow + Fields] = h;
     }
   }

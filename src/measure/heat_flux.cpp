@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "granheat/contact/conduction.hpp"
 #include "granheat/core/parallel.hpp"
 
 namespace granheat {
@@ -19,7 +20,8 @@ ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork
     const Vec3& g = s.gradient[f];
     Vec3 q_cond = parallel_sum(net.size(), threads, Vec3(Vec3::Zero()), [&](std::size_t c) -> Vec3 {
       const Index i = net.first[c], j = net.second[c];
-      const Real phi = -net.conductance[c] * (g.dot(net.branch[c]) + th[j] - th[i]);  // i -> j
+      // i -> j: minus the heat into i (-(h x) is (-h) x bit for bit).
+      const Real phi = -contact::heat_flow(net.conductance[c], g, net.branch[c], th[j], th[i]);
       return phi * net.branch[c];
     });
     // (C_i theta_i v'_i, T_i) summed over the grains.

@@ -248,9 +248,7 @@ bool NeighborList::exceeds_skin(Real max_displacement2, const LeesEdwardsCell& c
 // (Out of line: clang under the sanitizers does not vectorize it and warns,
 // -Wno-pass-failed for this file in CMakeLists.txt.)
 Real DisplacementSinceBuild::largest_squared(const Real* x, std::size_t begin, std::size_t end, Real m) const {
-  const Real lx = cell_.lengths().x(), ly = cell_.lengths().y(), lz = cell_.lengths().z();
-  const Real inv_lx = cell_.inverse_lengths().x(), inv_ly = cell_.inverse_lengths().y();
-  const Real inv_lz = cell_.inverse_lengths().z(), offset = cell_.shear_offset();
+  const LeesEdwardsImages images = cell_.images();
   const Real* x0 = x0_;
   const Real shear = shear_, inv_h = inverse_height_at_build_;
   const Real ex = strain_x_, ey = strain_y_, ez = strain_z_;
@@ -258,11 +256,7 @@ Real DisplacementSinceBuild::largest_squared(const Real* x, std::size_t begin, s
   for (std::size_t i = begin; i < end; ++i) {
     const Real ax = x0[3 * i], ay = x0[3 * i + 1], az = x0[3 * i + 2];
     Real dx = x[3 * i] - ax, dy = x[3 * i + 1] - ay, dz = x[3 * i + 2] - az;
-    const Real k = -LeesEdwardsCell::nearest_integer(dy * inv_ly);
-    dy += k * ly;
-    dx += k * offset;
-    dx -= lx * LeesEdwardsCell::nearest_integer(dx * inv_lx);
-    dz -= lz * LeesEdwardsCell::nearest_integer(dz * inv_lz);
+    images.to_nearest(dx, dy, dz);
     dx -= shear * (ay * inv_h - 0.5) + ex * ax;
     dy -= ey * ay;
     dz -= ez * az;

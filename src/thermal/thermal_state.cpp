@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "granheat/contact/conduction.hpp"
 #include "granheat/core/permute.hpp"
 
 namespace granheat {
@@ -36,7 +37,7 @@ void conduction_rates(const ThermalState& s, const ThermalNetwork& net, const st
     const Vec3& g = s.gradient[f];
     for (std::size_t c = 0; c < net.size(); ++c) {
       const Index i = net.first[c], j = net.second[c];
-      const Real inflow_i = net.conductance[c] * (g.dot(net.branch[c]) + th[j] - th[i]);  // heat into i
+      const Real inflow_i = contact::heat_flow(net.conductance[c], g, net.branch[c], th[j], th[i]);
       q[i] += inflow_i;
       q[j] -= inflow_i;
     }

@@ -1,6 +1,7 @@
 #pragma once
 // LeesEdwardsCell: the triply periodic box with a Lees-Edwards shift across
-// the y boundary. The only place that computes images and wraps positions.
+// the y boundary. The only place that wraps positions; the image arithmetic
+// is lees_edwards_image.hpp (images()).
 //
 // Convention (PHYSICS.md 2): flow along x, gradient along y, vorticity along z.
 // The image of a grain one cell height above (k = +1) sits at
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <utility>
 
+#include "granheat/cell/lees_edwards_image.hpp"
 #include "granheat/core/types.hpp"
 
 namespace granheat {
@@ -63,14 +65,17 @@ class LeesEdwardsCell {
   [[nodiscard]] PairImage nearest_image(const Vec3& xi, const Vec3& xj) const {
     PairImage p;
     Vec3 d = xj - xi;
-    const Real k = -nearest_integer(d.y() * inverse_length_.y());
-    d.y() += k * length_.y();
-    d.x() += k * shear_offset_;
-    d.x() -= length_.x() * nearest_integer(d.x() * inverse_length_.x());
-    d.z() -= length_.z() * nearest_integer(d.z() * inverse_length_.z());
+    const Real k = images().to_nearest(d.x(), d.y(), d.z());
     p.branch = d;
     p.image_y = std::abs(k) < 1e9 ? static_cast<int>(k) : 0;  // k is NaN only for a blown-up grain
     return p;
+  }
+
+  // The numbers of the image arithmetic (the SIMD kernels and the neighbour
+  // list copy them into locals before their loops).
+  [[nodiscard]] LeesEdwardsImages images() const {
+    return {length_.x(),         length_.y(),         length_.z(), inverse_length_.x(), inverse_length_.y(),
+            inverse_length_.z(), shear_offset_};
   }
 
   // Affine strain rate of each axis, dL/dt / L.
@@ -124,18 +129,8 @@ class LeesEdwardsCell {
     x.z() = wrap_periodic(x.z(), length_.z());
   }
 
-  // The integer nearest to v, halves to even (std::nearbyint in the default
-  // rounding mode), for |v| < 2^51, without the libm call std::round /
-  // std::nearbyint are in a portable build (the hot pair loop calls this 3
-  // times): adding and subtracting 1.5 2^52 rounds in the FPU. NaN and
-  // infinities pass through; beyond 2^51 the result is within 1 of v (image
-  // counts of wrapped positions are below 2). Which image is taken at an
-  // exact tie does not matter: both are equally near, and every caller uses
-  // this same function.
-  static Real nearest_integer(Real v) {
-    constexpr Real kShift = 0x1.8p52;
-    return (v + kShift) - kShift;
-  }
+  // granheat::nearest_integer (lees_edwards_image.hpp).
+  static Real nearest_integer(Real v) { return granheat::nearest_integer(v); }
 
   static Real wrap_periodic(Real v, Real l) {
     if (v >= 0.0 && v < l) return v;  // the usual case: no division, no floor

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "granheat/cell/lees_edwards_image.hpp"
 #include "granheat/contact/contact_model.hpp"
 #include "granheat/core/types.hpp"
 
@@ -118,8 +119,8 @@ ContactLawsKernel contact_laws_kernel(LawFlags flags);
 
 // Stage 1's geometry (contact_pass.hpp, gather_touching), compiled per
 // instruction set like the laws: for every listed pair q of a block, the
-// nearest Lees-Edwards image of j seen from i (the arithmetic of
-// LeesEdwardsCell::nearest_image), its squared distance and whether the
+// nearest Lees-Edwards image of j seen from i (LeesEdwardsImages, the
+// arithmetic of LeesEdwardsCell::nearest_image), its squared distance and whether the
 // grains touch, into b.pair_*, and whether one of them separated this step
 // (b.any_separated); one pair per lane, the grains' numbers gathered from
 // the arrays. Then the touching pairs' slots, grains and geometry at places
@@ -131,9 +132,7 @@ struct PairGeometryInputs {
   const Index* second = nullptr;
   const Real* contact_radius = nullptr;  // the pairs' a of the last step (0: not touching then)
   std::size_t first_slot = 0;            // the table slot of the block's first pair
-  Real length[3] = {1.0, 1.0, 1.0};
-  Real inverse_length[3] = {1.0, 1.0, 1.0};  // 1 / length, as the cell keeps them
-  Real shear_offset = 0.0;
+  LeesEdwardsImages images;  // the cell's (LeesEdwardsCell::images)
 };
 using PairGeometryKernel = void (*)(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b);
 PairGeometryKernel pair_geometry_kernel();

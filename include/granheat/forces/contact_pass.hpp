@@ -376,11 +376,7 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
   geometry_in.first = table.first.data();
   geometry_in.second = table.second.data();
   geometry_in.contact_radius = table.contact_radius.data();
-  for (int axis = 0; axis < 3; ++axis) {
-    geometry_in.length[axis] = cell.lengths()[axis];
-    geometry_in.inverse_length[axis] = cell.inverse_lengths()[axis];
-  }
-  geometry_in.shear_offset = cell.shear_offset();
+  geometry_in.images = cell.images();
   // Stage 4's destinations in locals, so that its stores (through Real and
   // Vec3 pointers) cannot make it reload them from the containers.
   const PassSinks sinks = out;
