@@ -298,7 +298,8 @@ ConductionKernel conduction_kernel(std::size_t fields, bool uniform) {
   }
 }
 
-// The 8 kernels of this instruction set, indexed by LawFlags::index().
+// The 8 kernels of this instruction set, indexed by rolling | twisting << 1 |
+// energy << 2 (detail::select_contact_kernels).
 const ContactLawsKernel* kernel_table() {
   static constexpr auto table = make_table(std::make_integer_sequence<int, 8>{});
   return table.data();

@@ -1,4 +1,5 @@
 // Which instruction set's contact-law kernels run (include/granheat/forces/contact_laws.hpp).
+#include <atomic>
 #include <cstdlib>
 #include <mutex>
 #include <string>
@@ -93,23 +94,39 @@ const SimdKernel* initial() {
 
 std::once_flag g_once;
 const SimdKernel* g_kernel = nullptr;
+std::atomic<unsigned> g_selection{0};  // detail::simd_selection()
 
 const SimdKernel& current() {
   std::call_once(g_once, [] {
     if (g_kernel == nullptr) g_kernel = initial();
+    g_selection = 1;
   });
   return *g_kernel;
 }
 
 }  // namespace
 
-detail::ContactLawsKernel detail::contact_laws_kernel(LawFlags flags) { return current().table()[flags.index()]; }
-detail::PairGeometryKernel detail::pair_geometry_kernel() { return current().geometry(); }
-detail::ConductionKernel detail::conduction_kernel(std::size_t fields, bool uniform) {
-  if (fields > kMaxFusedFields)
-    throw Error("conduction kernel for " + std::to_string(fields) + " temperature fields (at most " +
-                std::to_string(kMaxFusedFields) + ")");
-  return current().conduction(fields, uniform);
+unsigned detail::simd_selection() {
+  current();  // (the first choice counts)
+  return g_selection;
+}
+
+detail::ContactKernels detail::select_contact_kernels(const ContactModel& model) {
+  const SimdKernel& isa = current();
+  ContactKernels k;
+  // The instruction set's table is indexed by rolling | twisting << 1 | energy << 2.
+  const int laws = (model.use_rolling ? 1 : 0) | (model.use_twisting ? 2 : 0);
+  k.laws = isa.table()[laws];
+  k.laws_with_energy = isa.table()[laws | 4];
+  k.geometry = isa.geometry();
+  for (std::size_t fields = 0; fields <= kMaxFusedFields; ++fields) {
+    k.conduction[fields][0] = isa.conduction(fields, false);
+    k.conduction[fields][1] = isa.conduction(fields, true);
+  }
+  k.rolling = model.use_rolling;
+  k.twisting = model.use_twisting;
+  k.selection = g_selection;
+  return k;
 }
 
 std::vector<std::string> available_simd_kernels() {
@@ -125,6 +142,7 @@ void select_simd_kernel(const std::string& name) {
   const SimdKernel& k = find(name);
   current();  // the environment's choice is made (and checked) first
   g_kernel = &k;
+  ++g_selection;  // the kernels selected before are stale
 }
 
 }  // namespace granheat

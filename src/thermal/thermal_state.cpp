@@ -54,21 +54,6 @@ void conduction_rates(const ThermalState& s, const ThermalNetwork& net, const st
   }
 }
 
-void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, const ContactTable& table,
-                               ThermalNetwork& network) {
-  network.clear();
-  for (std::size_t c = 0; c < table.size(); ++c) {
-    const Index i = table.first[c], j = table.second[c];
-    const PairImage img = cell.nearest_image(p.position[i], p.position[j]);
-    const Real dist2 = img.branch.squaredNorm();
-    const Real reach = 0.5 * p.diameter[i] + 0.5 * p.diameter[j];  // as in the contact pass
-    if (dist2 >= reach * reach) continue;
-    const Real overlap = reach - std::sqrt(dist2);
-    const Real a = contact::contact_radius(contact::pair_diameter(p.diameter[i], p.diameter[j]), overlap);
-    network.push_back(i, j, contact::conductance(a, p.conductivity[i], p.conductivity[j]), img.branch);
-  }
-}
-
 Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net) {
   std::vector<Real> sum_h;
   return explicit_stable_step(s, net, sum_h);

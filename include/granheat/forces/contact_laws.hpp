@@ -105,17 +105,7 @@ struct LawInputs {
   Real dt = 0.0;
 };
 
-// Flags of a kernel: which laws and which per-contact results.
-struct LawFlags {
-  bool rolling = false, twisting = false;
-  bool energy = false;  // b.elastic (stored energy, observers)
-  [[nodiscard]] int index() const { return (rolling ? 1 : 0) | (twisting ? 2 : 0) | (energy ? 4 : 0); }
-};
-
 using ContactLawsKernel = void (*)(const ContactModel& model, const LawInputs& in, ContactBlock& b);
-
-// The kernel of the selected instruction set for these flags.
-ContactLawsKernel contact_laws_kernel(LawFlags flags);
 
 // Stage 1's geometry (contact_pass.hpp, gather_touching), compiled per
 // instruction set like the laws: for every listed pair q of a block, the
@@ -155,9 +145,36 @@ struct ConductionInputs {
   Real gradient[kMaxFusedFields][3] = {};  // G_f
 };
 using ConductionKernel = void (*)(const ConductionInputs& in, ContactBlock& b);
-// The kernel for 0 (conductances only) to kMaxFusedFields fields, with one
-// conductivity (in.uniform_conductivity >= 0) or per-grain ones.
-ConductionKernel conduction_kernel(std::size_t fields, bool uniform);
+
+// The kernels a contact pass runs for one contact model, of the instruction
+// set in use: selected once for the model (select_contact_kernels; the
+// threaded pass keeps them, and selects again only when the model's laws or
+// the instruction set change), so that the pass's blocks call them through
+// these pointers without a dispatch of their own.
+struct ContactKernels {
+  // The model's laws (its rolling and twisting), without and with the
+  // stored elastic energy (b.elastic, for observers).
+  ContactLawsKernel laws = nullptr;
+  ContactLawsKernel laws_with_energy = nullptr;
+  PairGeometryKernel geometry = nullptr;
+  // [fields][uniform]: 0 (conductances only) to kMaxFusedFields fields, with
+  // per-grain conductivities (0) or one (1, in.uniform_conductivity >= 0).
+  ConductionKernel conduction[kMaxFusedFields + 1][2] = {};
+  // What they were selected for.
+  bool rolling = false, twisting = false;
+  unsigned selection = 0;  // simd_selection() then
+
+  [[nodiscard]] bool selected_for(const ContactModel& model) const;
+};
+ContactKernels select_contact_kernels(const ContactModel& model);
+// Counts the choices of instruction set (the first, then each
+// select_simd_kernel): kernels selected under another count are stale.
+unsigned simd_selection();
+
+inline bool ContactKernels::selected_for(const ContactModel& model) const {
+  return geometry != nullptr && rolling == model.use_rolling && twisting == model.use_twisting &&
+         selection == simd_selection();
+}
 
 }  // namespace detail
 

@@ -22,6 +22,7 @@
 #include "granheat/core/error.hpp"
 #include "granheat/core/parallel.hpp"
 #include "granheat/forces/contact_pass.hpp"
+#include "granheat/forces/network_recorder.hpp"
 #include "granheat/thermal/thermal_network.hpp"
 
 namespace granheat {
@@ -54,16 +55,17 @@ struct NoGrainWork {
   void operator()(std::size_t /*chunk*/, std::size_t /*begin*/, std::size_t /*end*/) const {}
 };
 
-// What every thread's chunk records besides its sums: the network and the
-// heat deposit (into the thread's own arrays). Alone, it never needs the
-// stored elastic energy (ContactRecord::elastic_energy stays 0).
+// What every thread's chunk records besides its sums: the network
+// (NetworkRecorder) and the heat deposit (into the thread's own arrays).
+// Alone, it never needs the stored elastic energy
+// (ContactRecord::elastic_energy stays 0).
 struct SinkObserver {
   static constexpr bool skips_elastic_energy = true;
   ThermalNetwork* network = nullptr;
   Real* deposit = nullptr;
   [[nodiscard]] bool active() const { return network != nullptr || deposit != nullptr; }
   void operator()(const ContactRecord& c) const {
-    if (network) network->push_back(c.i, c.j, c.conductance, c.branch);
+    if (network) NetworkRecorder{network}(c);
     if (deposit) {
       deposit[c.i] += 0.5 * c.dissipated;
       deposit[c.j] += 0.5 * c.dissipated;
@@ -90,15 +92,16 @@ class ThreadedContactPass {
   template <class After>
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
                         Real dt, const ThreadedPassRequest& request, After&& after) {
+    const detail::ContactKernels& kernels = kernels_for(model);
     return run_chunks(
         p, table, request,
         [&](int /*t*/, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
           if (sink.active())
-            return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                             request.prefetch_rows, sink);
+            return detail::contact_range_for<detail::kMaxFusedFields>(
+                p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, sink);
           NoObserver none;
-          return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                           request.prefetch_rows, none);
+          return detail::contact_range_for<detail::kMaxFusedFields>(
+              p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, none);
         },
         after);
   }
@@ -115,12 +118,13 @@ class ThreadedContactPass {
     if (observers.size() < static_cast<std::size_t>(std::max(1, request.threads)))
       throw Error("ThreadedContactPass::run_observed: " + std::to_string(observers.size()) + " observers for " +
                   std::to_string(request.threads) + " threads");
+    const detail::ContactKernels& kernels = kernels_for(model);
     return run_chunks(
         p, table, request,
         [&](int t, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
           auto both = observe_all(sink, observers[static_cast<std::size_t>(t)]);
-          return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                           request.prefetch_rows, both);
+          return detail::contact_range_for<detail::kMaxFusedFields>(
+              p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, both);
         },
         detail::NoGrainWork{});
   }
@@ -135,6 +139,14 @@ class ThreadedContactPass {
     bool clean = false;   // every sum above is zero (the reduction zeroes what it added)
   };
   std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
+  detail::ContactKernels kernels_;  // of the last model
+
+  // The kernels of `model`, selected when it is the first model or its laws
+  // or the instruction set changed (before the threads start).
+  const detail::ContactKernels& kernels_for(const ContactModel& model) {
+    if (!kernels_.selected_for(model)) kernels_ = detail::select_contact_kernels(model);
+    return kernels_;
+  }
 
   // to[c] += from[c], then from[c] = 0, for c < count (the reduction).
   static void add_and_clear(Real* to, Real* from, std::size_t count) {

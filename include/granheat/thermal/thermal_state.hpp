@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "granheat/core/types.hpp"
-#include "granheat/forces/contact_pass.hpp"
+#include "granheat/forces/network_recorder.hpp"
 #include "granheat/thermal/thermal_network.hpp"
 
 namespace granheat {
@@ -87,18 +87,5 @@ Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net);
 // The same with the per-grain sums sum_c H_c + h_i left in `sum_h` (no
 // allocation once sized).
 Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& sum_h);
-
-// Contact-pass observer: records the conducting network (same pass as the
-// forces, no second pass over the neighbour list).
-struct NetworkRecorder {
-  ThermalNetwork* network;
-  void operator()(const ContactRecord& c) const { network->push_back(c.i, c.j, c.conductance, c.branch); }
-};
-
-// The network of the current positions without a force pass (geometry and
-// eq. 4 only, the same values a contact pass records): for a thermal step
-// or a measurement when the last pass did not record it.
-void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, const ContactTable& table,
-                               ThermalNetwork& network);
 
 }  // namespace granheat
