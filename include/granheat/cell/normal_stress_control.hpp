@@ -26,9 +26,6 @@ struct NormalStressControl {
   [[nodiscard]] Real damping(const Vec3& L) const {
     return 2.0 * damping_ratio * std::sqrt(mass * stiffness * L.x() * L.z() / L.y());
   }
-  [[nodiscard]] Real period(const Vec3& L) const {
-    return 2.0 * 3.141592653589793 * std::sqrt(mass * L.y() / (stiffness * L.x() * L.z()));
-  }
   // Returns the new dLy/dt after a step dt, given the measured sigma_yy.
   [[nodiscard]] Real advance_rate(Real rate, Real sigma_yy, const Vec3& L, Real dt) const {
     const Real force = (sigma_yy - target) * L.x() * L.z();

@@ -46,10 +46,6 @@ struct RollingResistance {
                                                                 stored_before, w_roll, step, capped);
     return {moment, dissipated};
   }
-  template <class V>
-  [[nodiscard]] Result<V> update(V& psi, const V& n, const V& w_roll, Real a, Real fn, Real step) const {
-    return update(psi, n, w_roll, a, fn, step, a);
-  }
 };
 
 struct TwistResistance {
@@ -77,9 +73,6 @@ struct TwistResistance {
     const Real dissipated =
         stiffness_loss + (capped ? stored_before - moment * w_twist * step - 0.5 * k * psi * psi : 0.0);
     return {moment, dissipated};
-  }
-  [[nodiscard]] Result update(Real& psi, Real w_twist, Real a, Real fn, Real step) const {
-    return update(psi, w_twist, a, fn, step, a);
   }
 };
 

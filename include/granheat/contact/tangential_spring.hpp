@@ -75,15 +75,9 @@ struct TangentialSpring {
 
   // disp: stored displacement (updated); vt: tangential relative velocity of
   // j's contact point w.r.t. i's; fn: normal force magnitude. V: Vec3 or
-  // LaneVec3. No data-dependent branch (sliding is a select).
-  template <class V>
-  [[nodiscard]] [[gnu::always_inline]] Result<V> update(V& disp, const V& n, const V& vt, Real a, Real fn, Real m_ij,
-                                                        Real step, Real a_prev) const {
-    return damping_ratio > 0.0 ? update_damped<true>(disp, n, vt, a, fn, m_ij, step, a_prev)
-                               : update_damped<false>(disp, n, vt, a, fn, m_ij, step, a_prev);
-  }
-  // The same with the damping known at compile time (Damped: damping_ratio
-  // > 0), for the SIMD laws, which run one loop or the other per block.
+  // LaneVec3. No data-dependent branch (sliding is a select). The damping is
+  // known at compile time (Damped: damping_ratio > 0): the SIMD laws run one
+  // loop or the other per block.
   template <bool Damped, class V>
   [[nodiscard]] [[gnu::always_inline]] Result<V> update_damped(V& disp, const V& n, const V& vt, Real a, Real fn,
                                                                Real m_ij, Real step, Real a_prev) const {
@@ -100,11 +94,6 @@ struct TangentialSpring {
     const Real dissipated =
         stiffness_loss + cap_at_limit<!Damped>(force, disp, kt, friction * fn, stored_before, vt, step, sliding);
     return {force, dissipated, sliding};
-  }
-  // Same stiffness before and after (a contact of constant size).
-  template <class V>
-  [[nodiscard]] Result<V> update(V& disp, const V& n, const V& vt, Real a, Real fn, Real m_ij, Real step) const {
-    return update(disp, n, vt, a, fn, m_ij, step, a);
   }
   template <class V>
   [[nodiscard]] [[gnu::always_inline]] Real elastic_energy(const V& disp, Real a) const {
