@@ -239,8 +239,8 @@ void pair_geometry(const PairGeometryInputs& in, std::size_t pairs, ContactBlock
 }
 
 // Stage 3b (ConductionKernel): with one conductivity, H_c = 2 a ks without
-// reading the grains' ks (a template parameter: the select between both
-// formulas on every lane cost 1 % of a step).
+// reading the grains' ks (a template parameter, so that no lane selects
+// between both formulas).
 template <std::size_t Fields, bool Uniform>
 void conduction(const ConductionInputs& in, ContactBlock& b) {
   constexpr std::size_t kRow = Fields + 1;

@@ -670,8 +670,8 @@ void check_steps(const char* key, double value, double per_step, double limit, c
 }
 
 void check_derived(const Config& c) {
-  // With restitution 1 the damping ratio is 0 without the root search (which
-  // takes 0.1 s and more); nothing checked here depends on it.
+  // With restitution 1 the damping ratio is 0 without the (slow) root
+  // search; nothing checked here depends on it.
   Config undamped = c;
   undamped.material.restitution = 1.0;
   const DerivedParameters d = derive_parameters(undamped);

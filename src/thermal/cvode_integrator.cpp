@@ -271,8 +271,8 @@ struct CvodeThermalIntegrator::Impl {
     jacobian = SUNSparseMatrix(size, size, capacity, CSR_MAT, context);
     solver = SUNLinSol_KLU(y, jacobian, context);
     if (!jacobian || !solver) throw NumericalError("CVODE: KLU allocation failed");
-    // AMD (0), for the symmetric pattern: a factorisation on the benchmark's
-    // 5000-grain network took 0.37 s with it, 1.7 s with KLU's default COLAMD.
+    // AMD (0), for the symmetric pattern: much less fill-in than KLU's
+    // default COLAMD (docs/bench.md, "What the code's choices rest on").
     check(SUNLinSol_KLUSetOrdering(solver, 0), "SUNLinSol_KLUSetOrdering");
     check(CVodeSetLinearSolver(cvode, solver, jacobian), "CVodeSetLinearSolver");
     check(CVodeSetJacFn(cvode, jac), "CVodeSetJacFn");

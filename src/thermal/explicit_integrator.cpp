@@ -144,11 +144,11 @@ template <std::size_t Fields>
 }
 
 // FusedThermalStep::range, also compiled for AVX2 on x86-64 and picked at
-// load time (twice the grains per instruction: half the instructions of the
-// pass on the bench); the fused_range bodies are inlined into each clone
-// (always_inline). No FMA contraction in this file (CMakeLists.txt): both
-// give the same bits. A function of this file only: clang wants every
-// declaration of a multiversioned function to carry the attribute.
+// load time (twice the grains per instruction); the fused_range bodies are
+// inlined into each clone (always_inline). No FMA contraction in this file
+// (CMakeLists.txt): both give the same bits. A function of this file only:
+// clang wants every declaration of a multiversioned function to carry the
+// attribute.
 #if GRANHEAT_SIMD_X86
 [[gnu::target_clones("avx2", "default")]]
 #endif

@@ -40,7 +40,7 @@ struct ContactTable {
   // Replace the pair list by (new_first, new_second), both sorted by
   // (first, second), keeping history of surviving pairs. In place, in the
   // arrays' own memory (fresh memory costs a page fault per 4 KB on first
-  // touch, several microseconds in a VM: more than the merge itself).
+  // touch).
   void assign_pairs(const std::vector<Index>& new_first, const std::vector<Index>& new_second);
 
   // The grains were renumbered, old index g -> new_index[g]: every pair

@@ -24,16 +24,13 @@ namespace granheat {
 
 namespace detail {
 
-// Listed pairs per block, at most 256 (places are bytes). Measured (1
-// thread, 5000 grains, interleaved runs, min of 6-8): 192 is 3-7 % faster
-// per step than 128, and 128 3-6 % faster than 64 (per-block overheads, lanes
-// rounded up to whole vectors); 32 is 15 % slower than 64, and 256 60 %
-// slower than 192: probably 4 KB aliasing, its arrays lying 2 KB apart.
+// Listed pairs per block, at most 256 (places are bytes): the per-block
+// overheads fall with the size, up to where the block's arrays start to
+// alias (the sizes tried: docs/bench.md, "What the code's choices rest on").
 inline constexpr std::size_t kContactBlock = 192;
 // The length of ContactBlock's arrays: a cache line more than a block, so
 // that they do not lie a multiple of 4 KB (nor 2 KB) apart, and the loads of
-// one do not wait on stores to another (4 KB aliasing): 2-3 % faster per
-// step than unpadded, at 128 and at 192.
+// one do not wait on stores to another (4 KB aliasing).
 inline constexpr std::size_t kBlockArray = kContactBlock + 8;
 inline constexpr std::size_t kWidestVector = 8;  // doubles in an AVX-512 register
 static_assert(kContactBlock % kWidestVector == 0);

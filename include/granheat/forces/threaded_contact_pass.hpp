@@ -37,15 +37,13 @@ struct ThreadedPassRequest {
   // the first kick zeroes them once it has used them), so the pass does not.
   bool forces_zeroed = false;
   // Request each block's j rows a block ahead (detail::prefetch_rows): the
-  // same results; faster when the grains' arrays are far beyond the caches
-  // (kPrefetchRowsFromGrains), slower when they are not.
+  // same results; it pays only when the grains' arrays are far beyond the
+  // caches (kPrefetchRowsFromGrains).
   bool prefetch_rows = false;
 };
 
-// From this many grains on, Simulation asks the pass to prefetch the rows.
-// Measured with granheat_bench hertz_heat, 1 thread (docs/bench.md, sixth
-// round): 1e4 grains 2-4 % slower with it, 2e4 the same, 4e4 1-2 % faster,
-// 1e5 3 % faster on a quiet host and 10-15 % under memory load.
+// From this many grains on, Simulation asks the pass to prefetch the rows
+// (where it starts to pay: docs/bench.md, "What the code's choices rest on").
 inline constexpr std::size_t kPrefetchRowsFromGrains = 30000;
 
 namespace detail {
@@ -87,8 +85,8 @@ class ThreadedContactPass {
   // parallel region: after(k, begin, end) for every chunk k of the grain
   // loops ([begin, end) = chunk_begin(n, threads, k) ..., as
   // parallel_reduce_blocks cuts them), once every sum of those grains is
-  // complete (Simulation: the second kick). On a VM a parallel region costs
-  // ~3 us of two threads' time (docs/bench.md).
+  // complete (Simulation: the second kick): one parallel region per step
+  // instead of two (docs/bench.md, "What the code's choices rest on").
   template <class After>
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
                         Real dt, const ThreadedPassRequest& request, After&& after) {
@@ -240,10 +238,10 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     // Add the other threads' sums, each grain by the thread whose chunk of
     // the grain loops (chunk_begin) holds it: the lines then stay on the
     // core that kicks the grain next, instead of crossing to the other one
-    // twice (on a VM whose vCPUs sit on two core complexes a line takes
-    // ~200 ns each way, docs/bench.md). Scratch by scratch, as flat arrays of
-    // numbers (loops that vectorize): every number gains the chunks' sums in
-    // chunk order. No barrier after it: the end of the region is one.
+    // twice (costly when the vCPUs sit on two core complexes, docs/bench.md).
+    // Scratch by scratch, as flat arrays of numbers (loops that vectorize):
+    // every number gains the chunks' sums in chunk order. No barrier after
+    // it: the end of the region is one.
     const auto T = static_cast<std::size_t>(threads);
     for (int t = omp_get_thread_num(); t < threads; t += team) {
       const auto k0 = static_cast<std::size_t>(t);

@@ -103,7 +103,7 @@ class NeighborList {
   Real shear_at_build_ = 0.0;
   long builds_ = 0;
   // Scratch, kept so that a rebuild reuses its memory (fresh memory costs a
-  // page fault per 4 KB on first touch, several microseconds in a VM).
+  // page fault per 4 KB on first touch).
   // The grains by cell (a counting sort, ascending index in each cell):
   // cell c holds cell_grains_[cell_start_[c] .. cell_start_[c + 1]).
   std::vector<Index> cell_start_, cell_grains_;

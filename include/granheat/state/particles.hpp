@@ -60,9 +60,9 @@ struct Particles {
   // neighbours from cache: order[k] is the grain that goes to index k.
   // Lexicographic, the axis with the most cells slowest (the layers of the
   // other two, the memory distance to a grain's neighbours in the next
-  // layer, are then the smallest: 4 % faster on a 5 x 2 x 2 box of 1e5
-  // grains); equal counts keep x fastest, then y, then z (x, the shear
-  // direction, fastest: the mean flow moves a grain along its row).
+  // layer, are then the smallest); equal counts keep x fastest, then y, then
+  // z (x, the shear direction, fastest: the mean flow moves a grain along
+  // its row).
   [[nodiscard]] std::vector<std::size_t> spatial_order(const Vec3& lengths, Real bin) const;
   // The same order into scratch.order (scratch.key holds the cells): no
   // allocation once both have the grains' count.

@@ -111,9 +111,9 @@ template <bool Rolling, bool Twisting, bool GrainConductivities>
 // pairs [begin, end), a block ahead of their use (contact_range's
 // prefetch_rows). The list is sorted by i, and the j of a pair lie up to a
 // layer of bins ahead of it, so the j rows of a block are often their first
-// use in the pass; with the grains' arrays far beyond the caches (about
-// 3e4 grains and more on the benchmark machine, docs/bench.md) they come from
-// memory. Requests only: nothing is read or written.
+// use in the pass; with the grains' arrays far beyond the caches
+// (kPrefetchRowsFromGrains) they come from memory. Requests only: nothing is
+// read or written.
 template <bool Conduct>
 void prefetch_rows(const Particles& p, const ContactTable& table, const PassSinks& out, std::size_t fields,
                    std::size_t begin, std::size_t end) {
