@@ -22,6 +22,7 @@
 #include "granheat/core/error.hpp"
 #include "granheat/core/parallel.hpp"
 #include "granheat/forces/contact_pass.hpp"
+#include "granheat/forces/network_recorder.hpp"
 #include "granheat/thermal/thermal_network.hpp"
 
 namespace granheat {
@@ -36,15 +37,13 @@ struct ThreadedPassRequest {
   // the first kick zeroes them once it has used them), so the pass does not.
   bool forces_zeroed = false;
   // Request each block's j rows a block ahead (detail::prefetch_rows): the
-  // same results; faster when the grains' arrays are far beyond the caches
-  // (kPrefetchRowsFromGrains), slower when they are not.
+  // same results; it pays only when the grains' arrays are far beyond the
+  // caches (kPrefetchRowsFromGrains).
   bool prefetch_rows = false;
 };
 
-// From this many grains on, Simulation asks the pass to prefetch the rows.
-// Measured with granheat_bench hertz_heat, 1 thread (docs/bench.md, sixth
-// round): 1e4 grains 2-4 % slower with it, 2e4 the same, 4e4 1-2 % faster,
-// 1e5 3 % faster on a quiet host and 10-15 % under memory load.
+// From this many grains on, Simulation asks the pass to prefetch the rows
+// (where it starts to pay: docs/bench.md, "What the code's choices rest on").
 inline constexpr std::size_t kPrefetchRowsFromGrains = 30000;
 
 namespace detail {
@@ -54,16 +53,17 @@ struct NoGrainWork {
   void operator()(std::size_t /*chunk*/, std::size_t /*begin*/, std::size_t /*end*/) const {}
 };
 
-// What every thread's chunk records besides its sums: the network and the
-// heat deposit (into the thread's own arrays). Alone, it never needs the
-// stored elastic energy (ContactRecord::elastic_energy stays 0).
+// What every thread's chunk records besides its sums: the network
+// (NetworkRecorder) and the heat deposit (into the thread's own arrays).
+// Alone, it never needs the stored elastic energy
+// (ContactRecord::elastic_energy stays 0).
 struct SinkObserver {
   static constexpr bool skips_elastic_energy = true;
   ThermalNetwork* network = nullptr;
   Real* deposit = nullptr;
   [[nodiscard]] bool active() const { return network != nullptr || deposit != nullptr; }
   void operator()(const ContactRecord& c) const {
-    if (network) network->push_back(c.i, c.j, c.conductance, c.branch);
+    if (network) NetworkRecorder{network}(c);
     if (deposit) {
       deposit[c.i] += 0.5 * c.dissipated;
       deposit[c.j] += 0.5 * c.dissipated;
@@ -85,20 +85,21 @@ class ThreadedContactPass {
   // parallel region: after(k, begin, end) for every chunk k of the grain
   // loops ([begin, end) = chunk_begin(n, threads, k) ..., as
   // parallel_reduce_blocks cuts them), once every sum of those grains is
-  // complete (Simulation: the second kick). On a VM a parallel region costs
-  // ~3 us of two threads' time (docs/bench.md).
+  // complete (Simulation: the second kick): one parallel region per step
+  // instead of two (docs/bench.md, "What the code's choices rest on").
   template <class After>
   ContactPassTotals run(Particles& p, const LeesEdwardsCell& cell, ContactTable& table, const ContactModel& model,
                         Real dt, const ThreadedPassRequest& request, After&& after) {
+    const detail::ContactKernels& kernels = kernels_for(model);
     return run_chunks(
         p, table, request,
         [&](int /*t*/, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
           if (sink.active())
-            return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                             request.prefetch_rows, sink);
+            return detail::contact_range_for<detail::kMaxFusedFields>(
+                p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, sink);
           NoObserver none;
-          return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                           request.prefetch_rows, none);
+          return detail::contact_range_for<detail::kMaxFusedFields>(
+              p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, none);
         },
         after);
   }
@@ -115,12 +116,13 @@ class ThreadedContactPass {
     if (observers.size() < static_cast<std::size_t>(std::max(1, request.threads)))
       throw Error("ThreadedContactPass::run_observed: " + std::to_string(observers.size()) + " observers for " +
                   std::to_string(request.threads) + " threads");
+    const detail::ContactKernels& kernels = kernels_for(model);
     return run_chunks(
         p, table, request,
         [&](int t, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
           auto both = observe_all(sink, observers[static_cast<std::size_t>(t)]);
-          return detail::contact_range_for(p, cell, table, model, dt, begin, end, out, request.conduction,
-                                           request.prefetch_rows, both);
+          return detail::contact_range_for<detail::kMaxFusedFields>(
+              p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, both);
         },
         detail::NoGrainWork{});
   }
@@ -135,6 +137,14 @@ class ThreadedContactPass {
     bool clean = false;   // every sum above is zero (the reduction zeroes what it added)
   };
   std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
+  detail::ContactKernels kernels_;  // of the last model
+
+  // The kernels of `model`, selected when it is the first model or its laws
+  // or the instruction set changed (before the threads start).
+  const detail::ContactKernels& kernels_for(const ContactModel& model) {
+    if (!kernels_.selected_for(model)) kernels_ = detail::select_contact_kernels(model);
+    return kernels_;
+  }
 
   // to[c] += from[c], then from[c] = 0, for c < count (the reduction).
   static void add_and_clear(Real* to, Real* from, std::size_t count) {
@@ -228,10 +238,10 @@ ContactPassTotals ThreadedContactPass::run_chunks(Particles& p, const ContactTab
     // Add the other threads' sums, each grain by the thread whose chunk of
     // the grain loops (chunk_begin) holds it: the lines then stay on the
     // core that kicks the grain next, instead of crossing to the other one
-    // twice (on a VM whose vCPUs sit on two core complexes a line takes
-    // ~200 ns each way, docs/bench.md). Scratch by scratch, as flat arrays of
-    // numbers (loops that vectorize): every number gains the chunks' sums in
-    // chunk order. No barrier after it: the end of the region is one.
+    // twice (costly when the vCPUs sit on two core complexes, docs/bench.md).
+    // Scratch by scratch, as flat arrays of numbers (loops that vectorize):
+    // every number gains the chunks' sums in chunk order. No barrier after
+    // it: the end of the region is one.
     const auto T = static_cast<std::size_t>(threads);
     for (int t = omp_get_thread_num(); t < threads; t += team) {
       const auto k0 = static_cast<std::size_t>(t);
