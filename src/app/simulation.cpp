@@ -346,18 +346,18 @@ void Simulation::start_shear() {
   cell_.set_shear_rate(derived_.shear_rate);
   for (std::size_t i = 0; i < particles_.size(); ++i)
     particles_.velocity[i].x() += cell_.streaming_velocity(particles_.position[i].y());
-  time_ = 0.0;
-  strain_ = 0.0;
-  phase_ = SimulationPhase::Shear;
-  reset_energy_budget();
-  if (thermal_.enabled()) heating_.apply_initial(thermal_.state(), particles_, cell_.lengths().y());
+  start_run(SimulationPhase::Shear);
 }
 
 void Simulation::start_static() {
   cell_.set_shear_rate(0.0);
+  start_run(SimulationPhase::Relaxation);
+}
+
+void Simulation::start_run(SimulationPhase phase) {
   time_ = 0.0;
   strain_ = 0.0;
-  phase_ = SimulationPhase::Relaxation;
+  phase_ = phase;
   reset_energy_budget();
   if (thermal_.enabled()) heating_.apply_initial(thermal_.state(), particles_, cell_.lengths().y());
 }

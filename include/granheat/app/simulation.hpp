@@ -163,6 +163,8 @@ class Simulation {
   [[nodiscard]] MeanFlowMotion mean_flow_motion() const {
     return {particles_.velocity.data(), cell_.shear_rate(), 0.5 * cell_.lengths().y()};
   }
+  // The clocks, the energy budget and the initial heating at the start of the run proper.
+  void start_run(SimulationPhase phase);
   void reset_energy_budget();
   // The second half kick's grain sums: the cell's power (sum_i m_i v'_x v_y,
   // sum_i m_i v'_x (y - Ly/2)) and the fused thermal step's smallest bound.
