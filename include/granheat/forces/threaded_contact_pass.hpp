@@ -22,7 +22,7 @@
 #include "granheat/core/error.hpp"
 #include "granheat/core/parallel.hpp"
 #include "granheat/forces/contact_pass.hpp"
-#include "granheat/thermal/thermal_network.hpp"
+#include "granheat/forces/thermal_network.hpp"
 
 namespace granheat {
 

@@ -19,7 +19,7 @@
 
 #include "granheat/core/types.hpp"
 #include "granheat/forces/contact_pass.hpp"
-#include "granheat/thermal/thermal_network.hpp"
+#include "granheat/forces/thermal_network.hpp"
 
 namespace granheat {
 
@@ -74,13 +74,6 @@ Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net);
 // The same with the per-grain sums sum_c H_c + h_i left in `sum_h` (no
 // allocation once sized).
 Real explicit_stable_step(const ThermalState& s, const ThermalNetwork& net, std::vector<Real>& sum_h);
-
-// Contact-pass observer: records the conducting network (same pass as the
-// forces, no second pass over the neighbour list).
-struct NetworkRecorder {
-  ThermalNetwork* network;
-  void operator()(const ContactRecord& c) const { network->push_back(c.i, c.j, c.conductance, c.branch); }
-};
 
 // The network of the current positions without a force pass (geometry and
 // eq. 4 only, the same values a contact pass records): for a thermal step

@@ -1,9 +1,12 @@
 #pragma once
 // ThermalNetwork: the conducting contacts of one contact pass as flat arrays
-// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image).
+// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image), and the
+// pass observer that records it. In forces/, the pass that fills it; the
+// thermal integrators (thermal/) read it.
 #include <vector>
 
 #include "granheat/core/types.hpp"
+#include "granheat/forces/contact_pass.hpp"
 
 namespace granheat {
 
@@ -30,6 +33,13 @@ struct ThermalNetwork {
     branch.insert(branch.end(), o.branch.begin(), o.branch.end());
   }
   [[nodiscard]] std::size_t size() const { return first.size(); }
+};
+
+// Contact-pass observer: records the conducting network (same pass as the
+// forces, no second pass over the neighbour list).
+struct NetworkRecorder {
+  ThermalNetwork* network;
+  void operator()(const ContactRecord& c) const { network->push_back(c.i, c.j, c.conductance, c.branch); }
 };
 
 }  // namespace granheat
