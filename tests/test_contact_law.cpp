@@ -21,8 +21,6 @@ namespace granheat {
 namespace {
 
 using test::add_grain;
-using test::make_model;
-using test::ModelOptions;
 
 // ----------------------------------------------------------- Hertz collision
 //
@@ -115,7 +113,7 @@ TEST(ContactLawHertz, AnalyticCollisionTimeFormsAgree) {
 }
 
 TEST(ContactLawHertz, UndampedCollisionTimeMatchesHertz) {
-  const ContactModel model = make_model({.youngs_modulus = 1.0, .friction = 0.4, .damping_ratio = 0.0});
+  const ContactModel model = contact_model_from({.youngs_modulus = 1.0, .friction = 0.4}, 0.0);
   for (const auto& [d0, d1, v] : {std::tuple{1.0, 1.0, 0.05}, std::tuple{0.8, 1.2, 0.01}}) {
     Particles tmp;
     add_grain(tmp, Vec3::Zero(), d0);
@@ -135,7 +133,7 @@ TEST(ContactLawHertz, UndampedCollisionTimeMatchesHertz) {
 }
 
 TEST(ContactLawHertz, UndampedEnergyConservedToSecondOrder) {
-  const ContactModel model = make_model({.damping_ratio = 0.0});
+  const ContactModel model = contact_model_from({}, 0.0);
   const double v = 0.05, d = 1.0;
   const double tc = hertz_collision_time(1.0, d, 0.5, v);
   const CollisionResult coarse = collide(model, d, d, v, tc / 200.0);
@@ -154,7 +152,7 @@ TEST_P(ContactLawRestitution, BinaryCollisionReturnsConfiguredRestitution) {
   const Config config = parse_config("", {"material.restitution=" + std::to_string(e)});
   const DerivedParameters derived = derive_parameters(config);
   EXPECT_DOUBLE_EQ(derived.damping_ratio, contact::hertz_damping_ratio(e));
-  const ContactModel model = ContactModel::from_material(config.material, derived.damping_ratio);
+  const ContactModel model = contact_model_from(config.material, derived.damping_ratio);
   // Hertz with eta ~ kn^1/2 is scale-free: the same e for every speed and size.
   for (const auto& [d0, d1, v] : {std::tuple{1.0, 1.0, 0.05}, std::tuple{0.8, 1.2, 0.005}}) {
     Particles tmp;
@@ -199,7 +197,7 @@ TEST(ContactLawHertz, ElasticForceIsEnergyDerivative) {
 TEST(ContactLawHertz, PassForceIsMinusGradientOfPassEnergy) {
   // Force on j from the contact pass equals -grad_{x_j} of the elastic energy
   // the pass reports (no history: zero velocities, dt = 0).
-  const ContactModel model = make_model({.youngs_modulus = 1.3});
+  const ContactModel model = contact_model_from({.youngs_modulus = 1.3}, 0.0);
   const Vec3 xi(3.0, 3.1, 2.9);
   const Vec3 xj = xi + 0.97 * Vec3(0.3, -0.8, 0.52).normalized();
   auto energy = [&](const Vec3& x, Vec3* force_on_j) {
@@ -250,7 +248,7 @@ struct FixedPair {
 };
 
 TEST(ContactLawTangential, StickThenCoulombSlipAndReversal) {
-  FixedPair pair(make_model({.friction = 0.4}));
+  FixedPair pair(contact_model_from({.friction = 0.4}, 0.0));
   const Vec3 n = Vec3::UnitX();
   const Vec3 slip = Vec3(0.0, 0.6, 0.8);  // tangent direction of j's motion
   const double kt = pair.a(), limit = 0.4 * pair.fn();
@@ -299,7 +297,7 @@ TEST(ContactLawTangential, StickThenCoulombSlipAndReversal) {
 }
 
 TEST(ContactLawTangential, TorquesOfTangentialForce) {
-  FixedPair pair(make_model({.friction = 0.4, .rolling = false, .twisting = false}));
+  FixedPair pair(contact_model_from({.friction = 0.4, .rolling = false, .twisting = false}, 0.0));
   pair.p.velocity[1] = Vec3(0, 1e-3, 0);
   pair.step(1.0);
   const Vec3 n = Vec3::UnitX();
@@ -333,7 +331,7 @@ TEST(ContactLawTangential, SpringFollowsRotatedContactPlane) {
   // Load the spring in stick along y, then move j around i at constant
   // overlap (velocities zero): the spring keeps its magnitude, lies in the new
   // tangent plane, along the projection of its old direction.
-  FixedPair pair(make_model({.friction = 0.4}));
+  FixedPair pair(contact_model_from({.friction = 0.4}, 0.0));
   const double kt = pair.a();
   pair.p.velocity[1] = Vec3(0, 1e-3, 0);
   for (int k = 0; k < 10; ++k) pair.step(0.1);  // 1e-3 of displacement, below stick 4e-3
@@ -354,7 +352,7 @@ TEST(ContactLawTangential, SpringFollowsRotatedContactPlane) {
 // ----------------------------------------------------------- rolling / twist
 
 TEST(ContactLawRolling, RollingTorqueGrowsThenSaturates) {
-  FixedPair pair(make_model({.friction = 0.4, .rolling = true, .twisting = true, .rolling_limit = 0.7}));
+  FixedPair pair(contact_model_from({.friction = 0.4, .rolling = true, .twisting = true, .rolling_limit = 0.7}, 0.0));
   const double a = pair.a(), fn = pair.fn();
   const double k = 1.0 * a * a * a / 8.0;  // E a^3 / 8
   const double limit = 0.7 * a * fn;
@@ -380,7 +378,7 @@ TEST(ContactLawRolling, RollingTorqueGrowsThenSaturates) {
 
 TEST(ContactLawRolling, TwistTorqueGrowsThenSaturates) {
   const double mu = 0.3, tl = 8.0 / 15.0;
-  FixedPair pair(make_model({.friction = mu, .rolling = true, .twisting = true, .twisting_limit = tl}));
+  FixedPair pair(contact_model_from({.friction = mu, .rolling = true, .twisting = true, .twisting_limit = tl}, 0.0));
   const double a = pair.a(), fn = pair.fn();
   const double k = a * a * a / 8.0;
   const double limit = tl * mu * a * fn;
@@ -398,7 +396,7 @@ TEST(ContactLawRolling, TwistTorqueGrowsThenSaturates) {
 TEST(ContactLawRolling, SwitchedOffGivesNoTorque) {
   for (const bool rolling : {false, true})
     for (const bool twisting : {false, true}) {
-      FixedPair pair(make_model({.rolling = rolling, .twisting = twisting}));
+      FixedPair pair(contact_model_from({.rolling = rolling, .twisting = twisting}, 0.0));
       const Vec3 axis = Vec3::UnitZ();
       pair.p.angular_velocity[0] = -1e-3 * axis;  // pure rolling
       pair.p.angular_velocity[1] = 1e-3 * axis;
@@ -434,11 +432,8 @@ TEST(ContactLawBalance, ForcesAndTorquesBalanceInRandomCluster) {
   NeighborList list;
   ContactTable table;
   test::build_table(p, cell, list, table);
-  const ContactModel model = make_model({.friction = 0.3,
-                                         .damping_ratio = 0.2,
-                                         .rolling_limit = 0.2,
-                                         .twisting_limit = 8.0 / 15.0,
-                                         .tangential_damping = 0.1});
+  const ContactModel model = contact_model_from(
+      {.friction = 0.3, .rolling_limit = 0.2, .twisting_limit = 8.0 / 15.0, .tangential_damping = 0.1}, 0.2);
   const double dt = 0.02;
   int sliding = 0, contacts = 0;
   compute_contact_forces(p, cell, table, model, dt);

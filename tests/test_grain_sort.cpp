@@ -18,6 +18,7 @@
 #include "granheat/io/output_writer.hpp"
 #include "granheat/measure/contact_sums.hpp"
 #include "granheat/measure/measurement.hpp"
+#include "granheat/scenario/model_from_config.hpp"
 #include "test_support.hpp"
 #include "thermal_support.hpp"
 
@@ -196,7 +197,7 @@ TEST(Snapshot, RowsAreInIdOrderAndContactsReferToRows) {
   ContactTable table;
   test::build_table(p, cell, list, table);
   ContactRecorder contacts;
-  compute_contact_forces(p, cell, table, test::make_model(), 0.0, contacts);
+  compute_contact_forces(p, cell, table, contact_model_from({}, 0.0), 0.0, contacts);
   ASSERT_GT(contacts.first.size(), p.size());
   ThermalState thermal(p.size(), {Vec3(0, 1, 0)});
   for (std::size_t i = 0; i < p.size(); ++i) thermal.theta[i] = static_cast<Real>(p.id[i]);  // T tells the id

@@ -44,7 +44,7 @@ Measurement measure(const LatticeCase& c, ContactPassTotals* totals = nullptr, R
   ContactTable table;
   test::build_table(p, c.cell, list, table);
   ContactSums sums;
-  const ContactModel model = test::make_model({.youngs_modulus = E, .damping_ratio = zeta});
+  const ContactModel model = contact_model_from({.youngs_modulus = E}, zeta);
   const ContactPassTotals t = compute_contact_forces(p, c.cell, table, model, 0.0, sums);
   if (totals) *totals = t;
   return measure_state(p, c.cell, sums, 1.5, 0.25);

@@ -313,7 +313,7 @@ struct KinematicRun {
   LeesEdwardsCell cell;
   ContactTable table;
   NeighborList list;
-  ContactModel model = test::make_model({.friction = 2.0, .damping_ratio = 0.1, .rolling_limit = 0.5});
+  ContactModel model = contact_model_from({.friction = 2.0, .rolling_limit = 0.5}, 0.1);
   bool rebuild = false;
   void step(Real dt) {
     cell.advance_shear(dt);  // offset first, then drift + wrap (as Simulation::step)

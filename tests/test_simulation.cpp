@@ -53,7 +53,7 @@ TEST(Simulation, ContactTimeIsHalfPeriodOfLoadedPair) {
   // amplitude), integrated here with the code's own contact pass + Verlet.
   const Config c = parse_config("", {"material.restitution=1.0", "loading.kappa=1e-3"});
   const DerivedParameters d = derive_parameters(c);
-  const ContactModel model = ContactModel::from_material(c.material, d.damping_ratio);
+  const ContactModel model = contact_model_from(c.material, d.damping_ratio);
   const Real force = d.normal_stress;  // d = 1
   Particles p;
   const Vec3 n = Vec3(0.2, 1.0, -0.4).normalized();

@@ -1,7 +1,8 @@
 #pragma once
 // Shared helpers of the mechanics tests: grains, lattices, random sets, a
-// contact model built from plain numbers, a brute-force nearest image and a
-// one-call contact pass over a freshly built list.
+// brute-force nearest image and a one-call contact pass over a freshly built
+// list. Contact models come from the code's own contact_model_from
+// (scenario/model_from_config.hpp): contact_model_from({.friction = 0.3}, zeta).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +17,7 @@
 #include "granheat/contact/contact_table.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/neighbor/neighbor_list.hpp"
+#include "granheat/scenario/model_from_config.hpp"
 #include "granheat/state/particles.hpp"
 
 namespace granheat::test {
@@ -25,28 +27,6 @@ inline constexpr Real kDensity = 6.0 / std::numbers::pi;
 
 inline void add_grain(Particles& p, const Vec3& x, Real d, Real density = kDensity, Real ks = 1.0, Real cp = 1.0) {
   p.add(x, d, density, ks, cp);
-}
-
-struct ModelOptions {
-  Real youngs_modulus = 1.0;
-  Real friction = 0.4;
-  Real damping_ratio = 0.0;  // normal zeta
-  bool rolling = true;
-  bool twisting = true;
-  Real rolling_limit = 1.0;
-  Real twisting_limit = 8.0 / 15.0;
-  Real tangential_damping = 0.0;
-};
-
-inline ContactModel make_model(const ModelOptions& o = {}) {
-  ContactModel m;
-  m.normal = {o.youngs_modulus, o.damping_ratio};
-  m.tangential = {o.youngs_modulus, o.friction, o.tangential_damping};
-  m.rolling = {o.youngs_modulus, o.rolling_limit};
-  m.twist = {o.youngs_modulus, o.twisting_limit, o.friction};
-  m.use_rolling = o.rolling;
-  m.use_twisting = o.twisting;
-  return m;
 }
 
 // Image of x_j shifted by (kx, ky, kz) cells with the Lees-Edwards rule: one

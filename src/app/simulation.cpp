@@ -11,6 +11,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/core/permute.hpp"
+#include "granheat/scenario/model_from_config.hpp"
 #include "granheat/scenario/sample.hpp"
 
 namespace granheat {
@@ -40,7 +41,7 @@ Simulation::Simulation(const Config& config, Particles particles, LeesEdwardsCel
 }
 
 void Simulation::init() {
-  model_ = ContactModel::from_material(config_.material, derived_.damping_ratio);
+  model_ = contact_model_from(config_.material, derived_.damping_ratio);
   dt_ = derived_.time_step;
   neighbors_ = NeighborList(particles_.max_diameter(), config_.numerics.skin * config_.grains.diameter);
   // Affine modulus of the packing at the target stress (normal_stress_control.hpp).
