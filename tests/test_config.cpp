@@ -11,6 +11,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/config.hpp"
+#include "granheat/scenario/model_from_config.hpp"
 
 namespace granheat {
 namespace {
@@ -498,6 +499,47 @@ TEST(ConfigLoad, ReadsFileAppliesOverridesAndNamesSource) {
     EXPECT_NE(std::string(e.what()).find(path.string() + ":2:"), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+}
+
+// ------------------------------------------------------ thermal integrator
+
+// thermal.integrator and thermal.linear_solver become the thermal module's
+// enums here; the integrator built from them is the one named.
+TEST(ConfigThermalIntegrator, NamesMapToTheIntegrators) {
+  EXPECT_EQ(thermal_integrator_kind("explicit"), ThermalIntegratorKind::Explicit);
+  EXPECT_EQ(thermal_integrator_kind("cvode"), ThermalIntegratorKind::Cvode);
+  EXPECT_EQ(thermal_integrator_kind("steady"), ThermalIntegratorKind::Steady);
+  EXPECT_EQ(cvode_linear_solver("gmres"), CvodeLinearSolver::Gmres);
+  EXPECT_EQ(cvode_linear_solver("klu"), CvodeLinearSolver::Klu);
+  const Config c = parse_config("", {"thermal.integrator=\"cvode\"", "thermal.linear_solver=\"klu\"",
+                                     "thermal.relative_tolerance=1e-5", "thermal.substeps=7"});
+  const ThermalIntegratorParams p = thermal_integrator_params(c.thermal);
+  EXPECT_EQ(p.kind, ThermalIntegratorKind::Cvode);
+  EXPECT_EQ(p.linear_solver, CvodeLinearSolver::Klu);
+  EXPECT_EQ(p.relative_tolerance, 1e-5);
+  EXPECT_EQ(p.absolute_tolerance, c.thermal.absolute_tolerance);
+  EXPECT_EQ(p.substeps, 7);
+  for (const std::string name : {"explicit", "cvode", "steady"})
+    EXPECT_EQ(make_thermal_integrator(parse_config("", {"thermal.integrator=\"" + name + "\""}).thermal)->name(), name);
+}
+
+TEST(ConfigThermalIntegrator, UnknownNameIsAConfigErrorNamingTheKey) {
+  ThermalConfig t;
+  t.integrator = "rk4";
+  try {
+    (void)make_thermal_integrator(t);
+    ADD_FAILURE() << "no ConfigError for integrator rk4";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key, "thermal.integrator") << e.what();
+  }
+  t = ThermalConfig{};
+  t.linear_solver = "lu";
+  try {
+    (void)thermal_integrator_params(t);
+    ADD_FAILURE() << "no ConfigError for linear solver lu";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key, "thermal.linear_solver") << e.what();
+  }
 }
 
 // --------------------------------------------------------------- overrides

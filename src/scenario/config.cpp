@@ -205,6 +205,32 @@ StringCheck one_of(std::vector<std::string> allowed) {
   };
 }
 
+// The names of a string choice and the enum each stands for (the schema
+// checks against the names, the enum functions below map them).
+template <class E, std::size_t N>
+using Choices = std::array<std::pair<std::string_view, E>, N>;
+
+constexpr Choices<ThermalIntegratorKind, 3> kThermalIntegrators{{{"explicit", ThermalIntegratorKind::Explicit},
+                                                                 {"cvode", ThermalIntegratorKind::Cvode},
+                                                                 {"steady", ThermalIntegratorKind::Steady}}};
+constexpr Choices<CvodeLinearSolver, 2> kCvodeLinearSolvers{
+    {{"gmres", CvodeLinearSolver::Gmres}, {"klu", CvodeLinearSolver::Klu}}};
+
+template <class E, std::size_t N>
+std::vector<std::string> choice_names(const Choices<E, N>& choices) {
+  std::vector<std::string> names;
+  for (const auto& c : choices) names.emplace_back(c.first);
+  return names;
+}
+
+// The enum of `name`; a ConfigError naming `key` if it is not one of them.
+template <class E, std::size_t N>
+E choice_of(const Choices<E, N>& choices, const std::string& name, const char* key, const char* what) {
+  for (const auto& c : choices)
+    if (c.first == name) return c.second;
+  throw ConfigError(key, std::string("unknown ") + what + " '" + name + "'");
+}
+
 std::optional<std::string> non_empty(const std::string& s) {
   if (s.empty()) return "must not be empty";
   return std::nullopt;
@@ -335,13 +361,13 @@ const std::vector<Field>& schema() {
       integer(GH_FIELD(numerics, sort_every), non_negative),
 
       boolean(GH_FIELD(thermal, enabled)),
-      string(GH_FIELD(thermal, integrator), one_of({"explicit", "cvode", "steady"})),
+      string(GH_FIELD(thermal, integrator), one_of(choice_names(kThermalIntegrators))),
       vec3(GH_FIELD(thermal, gradient), any),
       boolean(GH_FIELD(thermal, measure_tensor)),
       real(GH_FIELD(thermal, time_scale), positive),
       real(GH_FIELD(thermal, relative_tolerance), positive),
       real(GH_FIELD(thermal, absolute_tolerance), positive),
-      string(GH_FIELD(thermal, linear_solver), one_of({"gmres", "klu"})),
+      string(GH_FIELD(thermal, linear_solver), one_of(choice_names(kCvodeLinearSolvers))),
       integer(GH_FIELD(thermal, substeps), closed(0, 1000000)),
       integer(GH_FIELD(thermal, solve_every), closed(1, 1000000000)),
       real(GH_FIELD(thermal, initial_temperature), any),
@@ -794,6 +820,14 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   }
   if (in.bad()) throw ConfigError("file", "cannot read '" + path + "': read error");
   return parse_config(text, overrides, path);
+}
+
+ThermalIntegratorKind thermal_integrator_kind(const std::string& name) {
+  return choice_of(kThermalIntegrators, name, "thermal.integrator", "integrator");
+}
+
+CvodeLinearSolver cvode_linear_solver(const std::string& name) {
+  return choice_of(kCvodeLinearSolvers, name, "thermal.linear_solver", "linear solver");
 }
 
 std::string config_to_toml(const Config& config) {

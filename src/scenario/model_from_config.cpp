@@ -13,4 +13,18 @@ ContactModel contact_model_from(const MaterialConfig& m, Real damping_ratio) {
   return c;
 }
 
+ThermalIntegratorParams thermal_integrator_params(const ThermalConfig& c) {
+  ThermalIntegratorParams p;
+  p.kind = thermal_integrator_kind(c.integrator);
+  p.substeps = c.substeps;
+  p.relative_tolerance = c.relative_tolerance;
+  p.absolute_tolerance = c.absolute_tolerance;
+  p.linear_solver = cvode_linear_solver(c.linear_solver);
+  return p;
+}
+
+std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& config) {
+  return make_thermal_integrator(thermal_integrator_params(config));
+}
+
 }  // namespace granheat

@@ -202,14 +202,4 @@ bool ExplicitThermalIntegrator::finish_fused_step(ThermalState& s, Real stable, 
   return true;
 }
 
-std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& c) {
-  if (c.integrator == "explicit") return std::make_unique<ExplicitThermalIntegrator>(c.substeps);
-  if (c.integrator == "cvode")
-    return std::make_unique<CvodeThermalIntegrator>(
-        c.relative_tolerance, c.absolute_tolerance,
-        c.linear_solver == "klu" ? CvodeLinearSolver::Klu : CvodeLinearSolver::Gmres);
-  if (c.integrator == "steady") return std::make_unique<SteadyThermalSolver>();
-  throw ConfigError("thermal.integrator", "unknown integrator '" + c.integrator + "'");
-}
-
 }  // namespace granheat

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "granheat/thermal/integrator_kind.hpp"
+
 namespace granheat {
 
 struct MaterialConfig {
@@ -143,5 +145,9 @@ std::string config_to_toml(const Config& config);
 // config_to_toml writes them.
 std::vector<std::string> config_keys();
 DerivedParameters derive_parameters(const Config& config);
+// thermal.integrator and thermal.linear_solver as the thermal module's enums;
+// an unknown name is a ConfigError naming the key.
+ThermalIntegratorKind thermal_integrator_kind(const std::string& name);
+CvodeLinearSolver cvode_linear_solver(const std::string& name);
 
 }  // namespace granheat

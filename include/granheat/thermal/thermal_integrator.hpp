@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "granheat/scenario/config.hpp"
+#include "granheat/thermal/integrator_kind.hpp"
 #include "granheat/thermal/thermal_state.hpp"
 
 namespace granheat {
@@ -52,7 +52,8 @@ class ThermalIntegrator {
   ThermalStats stats_;
 };
 
-std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& config);
+// The integrator `params` describe (from a config: scenario/model_from_config.hpp).
+std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalIntegratorParams& params);
 
 // The building blocks, also usable directly (tests).
 // The grains' lab-frame velocities and the mean shear flow they are taken
@@ -126,9 +127,6 @@ class SteadyThermalSolver final : public ThermalIntegrator {
                const std::vector<Vec3>& advection, Real dt) override;
   [[nodiscard]] std::string name() const override { return "steady"; }
 };
-
-// How CVODE solves its Newton systems (thermal.linear_solver).
-enum class CvodeLinearSolver { Gmres, Klu };
 
 class CvodeThermalIntegrator final : public ThermalIntegrator {
  public:
