@@ -204,7 +204,7 @@ TEST(Snapshot, RowsAreInIdOrderAndContactsReferToRows) {
 
   const std::string path = (std::filesystem::temp_directory_path() / "granheat_snapshot_order.h5").string();
   {
-    OutputWriter out(path, config, DerivedParameters{});
+    OutputWriter out(path, output_header(config, DerivedParameters{}));
     Measurement m;
     m.lengths = cell.lengths();
     out.write_snapshot(m, p, contacts, &thermal);

@@ -15,6 +15,7 @@
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/io/output_writer.hpp"
+#include "granheat/scenario/model_from_config.hpp"
 namespace granheat {
 
 namespace {
@@ -219,7 +220,7 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
   log << describe(config) << std::flush;
 
   // Open the output first: an unwritable path fails before any work.
-  OutputWriter out(config.output.file, config, derived);
+  OutputWriter out(config.output.file, output_header(config, derived));
   out.set_attribute("status", std::string("running"));
   out.flush();
   return guarded(out, [&] {

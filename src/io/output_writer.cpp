@@ -29,23 +29,22 @@ std::vector<double> flatten(const std::vector<Vec3>& v, const std::vector<std::s
 
 }  // namespace
 
-OutputWriter::OutputWriter(const std::string& path, const Config& config, const DerivedParameters& d)
-    : file_(io::Hdf5File::create(path)) {
+OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h) : file_(io::Hdf5File::create(path)) {
   file_.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
-  file_.set_attribute("/", "config", config_to_toml(config));
-  file_.set_attribute("/", "kappa", d.kappa);
-  file_.set_attribute("/", "inertial_number", d.inertial_number);
-  file_.set_attribute("/", "normal_stress", d.normal_stress);
-  file_.set_attribute("/", "shear_rate", d.shear_rate);
-  file_.set_attribute("/", "time_step", d.time_step);
-  file_.set_attribute("/", "contact_time", d.contact_time);
-  file_.set_attribute("/", "damping_ratio", d.damping_ratio);
-  file_.set_attribute("/", "grain_mass", d.grain_mass);
-  file_.set_attribute("/", "thermal_enabled", static_cast<std::int64_t>(config.thermal.enabled ? 1 : 0));
-  if (config.thermal.enabled) {
-    file_.set_attribute("/", "thermal_integrator", config.thermal.integrator);
-    file_.set_attribute("/", "thermal_time_scale", config.thermal.time_scale);
-    file_.set_attribute("/", "thermal_fields", static_cast<std::int64_t>(config.thermal.measure_tensor ? 3 : 1));
+  file_.set_attribute("/", "config", h.config);
+  file_.set_attribute("/", "kappa", h.kappa);
+  file_.set_attribute("/", "inertial_number", h.inertial_number);
+  file_.set_attribute("/", "normal_stress", h.normal_stress);
+  file_.set_attribute("/", "shear_rate", h.shear_rate);
+  file_.set_attribute("/", "time_step", h.time_step);
+  file_.set_attribute("/", "contact_time", h.contact_time);
+  file_.set_attribute("/", "damping_ratio", h.damping_ratio);
+  file_.set_attribute("/", "grain_mass", h.grain_mass);
+  file_.set_attribute("/", "thermal_enabled", static_cast<std::int64_t>(h.thermal_enabled ? 1 : 0));
+  if (h.thermal_enabled) {
+    file_.set_attribute("/", "thermal_integrator", h.thermal_integrator);
+    file_.set_attribute("/", "thermal_time_scale", h.thermal_time_scale);
+    file_.set_attribute("/", "thermal_fields", static_cast<std::int64_t>(h.thermal_tensor ? 3 : 1));
   }
   file_.create_group("/timeseries");
   file_.create_group("/snapshots");

@@ -27,4 +27,22 @@ std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& 
   return make_thermal_integrator(thermal_integrator_params(config));
 }
 
+OutputHeader output_header(const Config& config, const DerivedParameters& d) {
+  OutputHeader h;
+  h.config = config_to_toml(config);
+  h.kappa = d.kappa;
+  h.inertial_number = d.inertial_number;
+  h.normal_stress = d.normal_stress;
+  h.shear_rate = d.shear_rate;
+  h.time_step = d.time_step;
+  h.contact_time = d.contact_time;
+  h.damping_ratio = d.damping_ratio;
+  h.grain_mass = d.grain_mass;
+  h.thermal_enabled = config.thermal.enabled;
+  h.thermal_integrator = config.thermal.integrator;
+  h.thermal_time_scale = config.thermal.time_scale;
+  h.thermal_tensor = config.thermal.measure_tensor;
+  return h;
+}
+
 }  // namespace granheat

@@ -14,15 +14,27 @@
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/measure/contact_sums.hpp"
 #include "granheat/measure/measurement.hpp"
-#include "granheat/scenario/config.hpp"
 #include "granheat/state/particles.hpp"
 #include "granheat/thermal/thermal_state.hpp"
 
 namespace granheat {
 
+// The root attributes of a new output, as plain values (from a config:
+// output_header in scenario/model_from_config.hpp).
+struct OutputHeader {
+  std::string config;  // the resolved config as TOML text
+  double kappa = 0, inertial_number = 0, normal_stress = 0, shear_rate = 0, time_step = 0, contact_time = 0,
+         damping_ratio = 0, grain_mass = 0;
+  bool thermal_enabled = false;
+  // Written only when thermal_enabled:
+  std::string thermal_integrator;
+  double thermal_time_scale = 1.0;
+  bool thermal_tensor = false;  // three fields (thermal_fields 3)
+};
+
 class OutputWriter {
  public:
-  OutputWriter(const std::string& path, const Config& config, const DerivedParameters& derived);
+  OutputWriter(const std::string& path, const OutputHeader& header);
   // Reopens an existing output to continue it after a checkpoint: time
   // series are cut back to `rows` and snapshots from number `snapshots` on
   // are removed (they were written after the checkpoint).
