@@ -44,9 +44,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_CXX_COMPILER_ID
   set(GRANHEAT_SIMD_X86 ON)
 endif()
 if(GRANHEAT_SIMD_X86)
-  # GCC's generic tuning emulates AVX-512 gathers with scalar loads; the pair
-  # geometry (contact_laws_body.hpp) gathers the grains of 8 pairs per vector,
-  # and the hardware gathers measured 2-3 % faster per step on the bench.
+  # Hardware gathers for the pair geometry's AVX-512 gathers, which GCC's
+  # generic tuning emulates with scalar loads (docs/bench.md, "Build choices").
   set(GRANHEAT_AVX512_FLAGS -mavx2 -mfma -mavx512f -mavx512dq -mavx512vl -mavx512bw -mprefer-vector-width=512
     -ffp-contract=off)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
@@ -64,10 +63,9 @@ endif()
 # default -ftrapping-math a floating-point operation may raise a flag, so it
 # is not executed on lanes whose branch is not taken, and the laws' loop
 # (clamps, Coulomb sliding) stays scalar with branches unless the target
-# has AVX-512 masking. Nothing in granheat reads the flags, and the results
-# are the same bits (SimdKernels tests). On an AVX2-only CPU (Zen 3) this
-# vectorizes the laws: they were half of the step there (docs/bench.md).
-# The fused thermal step's update loop likewise (thermal/explicit_integrator).
+# has AVX-512 masking; so does the fused thermal step's update loop
+# (thermal/explicit_integrator). Nothing in granheat reads the flags, and the
+# results are the same bits (SimdKernels tests; docs/bench.md, "Build choices").
 set_property(SOURCE
   ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_generic.cpp
   ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
@@ -177,9 +175,9 @@ if(GRANHEAT_TESTS)
   # the same names (small_config, ...): the tests never build as unity files
   # (CMAKE_UNITY_BUILD, which .ci/gates uses for the library).
   set_target_properties(granheat_tests PROPERTIES UNITY_BUILD OFF)
-  # The headers most test files include, precompiled once (the sanitize gate:
-  # a quarter less time per test file under clang with ASan). Off by
-  # default, so that the normal build still catches a missing include.
+  # The headers most test files include, precompiled once (for the sanitize
+  # gate, docs/quality_gates.md). Off by default, so that the normal build
+  # still catches a missing include.
   option(GRANHEAT_TESTS_PCH "Precompile the tests' common headers" OFF)
   if(GRANHEAT_TESTS_PCH)
     target_precompile_headers(granheat_tests PRIVATE
