@@ -32,8 +32,9 @@ if(GRANHEAT_WERROR)
   list(APPEND GRANHEAT_WARNINGS -Werror)
 endif()
 
-file(GLOB_RECURSE GRANHEAT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp ${PROJECT_SOURCE_DIR}/src/app/batch_mpi.cpp)
+# Sources of module folders built outside their module's library: the MPI
+# batch (granheat_mpi), and the x86 kernels on other processors.
+set(GRANHEAT_OUTSIDE_MODULES ${PROJECT_SOURCE_DIR}/src/app/batch_mpi.cpp)
 
 # The contact-law kernels (include/granheat/forces/contact_laws.hpp) are
 # compiled once per x86-64 instruction set and picked at run time; on other
@@ -56,7 +57,7 @@ if(GRANHEAT_SIMD_X86)
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp
     PROPERTIES COMPILE_OPTIONS "${GRANHEAT_AVX512_FLAGS}")
 else()
-  list(REMOVE_ITEM GRANHEAT_SOURCES ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
+  list(APPEND GRANHEAT_OUTSIDE_MODULES ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx2.cpp
     ${PROJECT_SOURCE_DIR}/src/forces/contact_laws_avx512.cpp)
 endif()
 # Every kernel, the generic one too, with -fno-trapping-math: under GCC's
@@ -85,48 +86,132 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/${kernel}.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-pass-failed)
   endforeach()
 endif()
-# granheat_core's settings, in a function: the fuzzers link a library of
-# only the sources they exercise, built the same way (see the fuzzers block).
-function(granheat_add_library name)
-  add_library(${name} STATIC ${ARGN})
+# ---------------------------------------------------------------------------
+# The library: one target per module, granheat_module_<name>, from the
+# module's folder src/<name>/*.cpp (INTERFACE when it has none). The order
+# is the layering, lowest first: a module includes and links only modules
+# before it. granheat_module() checks the links, scripts/check_layers.sh
+# (test Layers.DependencyDirection) the includes. Third-party libraries are
+# private to the module that uses them.
+# ---------------------------------------------------------------------------
+set(GRANHEAT_LAYERS core state cell integrate contact forces neighbor thermal measure io scenario app)
+
+# What every library of granheat's sources compiles with besides the
+# settings it gets from granheat_module_core (the fuzz subject too).
+function(granheat_library_settings name)
   target_compile_definitions(${name} PRIVATE GRANHEAT_SIMD_X86=$<BOOL:${GRANHEAT_SIMD_X86}>)
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
-  target_include_directories(${name} SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
-  target_compile_definitions(${name} PUBLIC GRANHEAT_VERSION="${PROJECT_VERSION}")
-  target_link_libraries(${name} PUBLIC
-    Eigen3::Eigen
-    SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
-    ${HDF5_C_LIBRARIES}
-    tomlplusplus::tomlplusplus
-    OpenMP::OpenMP_CXX)
   target_compile_options(${name} PRIVATE ${GRANHEAT_WARNINGS})
-  # No FMA contraction with the host ISA either: every kernel and code path
-  # keeps the portable build's bits (tests compare them bitwise), and the
-  # gain of the host ISA is its wider vectors, not the fused roundings.
-  if(GRANHEAT_NATIVE)
-    target_compile_options(${name} PUBLIC -march=native -ffp-contract=off)
+endfunction()
+
+# granheat_module(NAME [PUBLIC item...] [PRIVATE item...]): an item is a
+# module of GRANHEAT_LAYERS (below NAME) or a third-party target / library.
+# Records the modules NAME links, directly or not, for check_layers.sh.
+function(granheat_module name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "PUBLIC;PRIVATE")
+  list(FIND GRANHEAT_LAYERS ${name} rank)
+  if(rank LESS 0)
+    message(FATAL_ERROR "granheat_module(${name}): not a module of GRANHEAT_LAYERS")
   endif()
-  # sqrt and friends without errno: the compiler then emits the bare sqrtsd and
-  # may drop unused results (no finite-input behaviour changes).
-  target_compile_options(${name} PUBLIC -fno-math-errno)
-  # ASan + UBSan for everything that links the library; every UBSan report is
-  # fatal (-fno-sanitize-recover=all), so a test with undefined behaviour fails.
-  # _GLIBCXX_ASSERTIONS adds libstdc++'s cheap bounds and precondition checks
-  # (operator[], front(), ...), which ASan misses inside a vector's capacity.
-  if(GRANHEAT_SANITIZE)
-    target_compile_options(${name} PUBLIC -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-    target_compile_definitions(${name} PUBLIC _GLIBCXX_ASSERTIONS)
-    target_link_options(${name} PUBLIC -fsanitize=address,undefined)
+  set(target granheat_module_${name})
+  set(closure "")
+  foreach(scope PUBLIC PRIVATE)
+    set(items_${scope} "")
+    foreach(item IN LISTS arg_${scope})
+      list(FIND GRANHEAT_LAYERS ${item} item_rank)
+      if(item_rank LESS 0)
+        list(APPEND items_${scope} ${item})
+      elseif(NOT item_rank LESS rank)
+        message(FATAL_ERROR "granheat_module(${name}) links module ${item}, which is not below it "
+                            "(GRANHEAT_LAYERS: ${GRANHEAT_LAYERS})")
+      else()
+        list(APPEND items_${scope} granheat_module_${item})
+        list(APPEND closure ${item} ${GRANHEAT_LINKS_${item}})
+      endif()
+    endforeach()
+  endforeach()
+  list(REMOVE_DUPLICATES closure)
+  set(GRANHEAT_LINKS_${name} ${closure} PARENT_SCOPE)
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  if(sources)
+    list(REMOVE_ITEM sources ${GRANHEAT_OUTSIDE_MODULES})
+  endif()
+  if(sources)
+    add_library(${target} STATIC ${sources})
+    granheat_library_settings(${target})
+    target_link_libraries(${target} PUBLIC ${items_PUBLIC} PRIVATE ${items_PRIVATE})
+  else()
+    add_library(${target} INTERFACE)
+    target_link_libraries(${target} INTERFACE ${items_PUBLIC} ${items_PRIVATE})
   endif()
 endfunction()
-granheat_add_library(granheat_core ${GRANHEAT_SOURCES})
+
+# core (header-only) carries what every module compiles and links with.
+granheat_module(core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_include_directories(granheat_module_core INTERFACE ${PROJECT_SOURCE_DIR}/include)
+target_compile_definitions(granheat_module_core INTERFACE GRANHEAT_VERSION="${PROJECT_VERSION}")
+# No FMA contraction with the host ISA either: every kernel and code path
+# keeps the portable build's bits (tests compare them bitwise); the host
+# ISA is for its wider vectors, not the fused roundings.
+if(GRANHEAT_NATIVE)
+  target_compile_options(granheat_module_core INTERFACE -march=native -ffp-contract=off)
+endif()
+# sqrt and friends without errno: the compiler then emits the bare sqrtsd and
+# may drop unused results (no finite-input behaviour changes).
+target_compile_options(granheat_module_core INTERFACE -fno-math-errno)
+# ASan + UBSan for everything that links the library; every UBSan report is
+# fatal (-fno-sanitize-recover=all), so a test with undefined behaviour fails.
+# _GLIBCXX_ASSERTIONS adds libstdc++'s cheap bounds and precondition checks
+# (operator[], front(), ...), which ASan misses inside a vector's capacity.
+if(GRANHEAT_SANITIZE)
+  target_compile_options(granheat_module_core INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer)
+  target_compile_definitions(granheat_module_core INTERFACE _GLIBCXX_ASSERTIONS)
+  target_link_options(granheat_module_core INTERFACE -fsanitize=address,undefined)
+endif()
+granheat_module(state PUBLIC core)
+granheat_module(cell PUBLIC core)
+granheat_module(integrate PUBLIC core state cell)
+granheat_module(contact PUBLIC core)
+granheat_module(forces PUBLIC core state cell contact)
+granheat_module(neighbor PUBLIC core state cell)
+granheat_module(thermal PUBLIC core forces
+  PRIVATE SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr SUNDIALS::sunmatrixsparse
+          SUNDIALS::nvecserial)
+granheat_module(measure PUBLIC core state cell forces thermal)
+granheat_module(io PUBLIC core state cell thermal measure PRIVATE ${HDF5_C_LIBRARIES})
+target_include_directories(granheat_module_io SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
+granheat_module(scenario PUBLIC core state cell contact thermal io PRIVATE tomlplusplus::tomlplusplus)
+granheat_module(app PUBLIC core state cell integrate contact forces neighbor thermal measure io scenario)
+
+# Every module not yet in the order fails here (and in check_layers.sh).
+file(GLOB module_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/src/* ${PROJECT_SOURCE_DIR}/include/granheat/*)
+foreach(dir IN LISTS module_dirs)
+  get_filename_component(module ${dir} NAME)
+  if(IS_DIRECTORY ${dir} AND NOT TARGET granheat_module_${module})
+    message(FATAL_ERROR "${dir}: module ${module} is not in GRANHEAT_LAYERS (no granheat_module(${module}))")
+  endif()
+endforeach()
+
+# The modules each module links, directly or not (check_layers.sh).
+set(GRANHEAT_LINKS_TEXT "")
+foreach(module IN LISTS GRANHEAT_LAYERS)
+  string(JOIN " " line ${module} ${GRANHEAT_LINKS_${module}})
+  string(APPEND GRANHEAT_LINKS_TEXT "${line}\n")
+endforeach()
+file(WRITE ${PROJECT_BINARY_DIR}/granheat_layers.txt "${GRANHEAT_LINKS_TEXT}")
+
+# granheat_core: the whole library, for the executables, tests and bench.
+add_library(granheat_core INTERFACE)
+foreach(module IN LISTS GRANHEAT_LAYERS)
+  target_link_libraries(granheat_core INTERFACE granheat_module_${module})
+endforeach()
 
 add_executable(granheat src/main.cpp)
 target_link_libraries(granheat PRIVATE granheat_core CLI11::CLI11)
 target_compile_options(granheat PRIVATE ${GRANHEAT_WARNINGS})
 
 # MPI batch: only src/app/batch_mpi.cpp sees mpi.h, only granheat links MPI
-# (granheat_core, the tests and the rest stay MPI-free; HDF5 stays serial).
+# (the modules, the tests and the rest stay MPI-free; HDF5 stays serial).
 string(TOUPPER "${GRANHEAT_MPI}" GRANHEAT_MPI_MODE)
 set(GRANHEAT_MPI_ENABLED OFF)
 if(GRANHEAT_MPI_MODE STREQUAL "ON")
@@ -185,9 +270,12 @@ if(GRANHEAT_TESTS)
       ${PROJECT_SOURCE_DIR}/include/granheat/app/simulation.hpp)
   endif()
   gtest_discover_tests(granheat_tests DISCOVERY_TIMEOUT 60)
+  # Each module includes only the modules below it, and those its target links.
+  add_test(NAME Layers.DependencyDirection
+    COMMAND sh ${PROJECT_SOURCE_DIR}/scripts/check_layers.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/granheat_layers.txt)
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
-      COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_core>"
+      COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_module_forces>"
       COMMAND_EXPAND_LISTS)
   endif()
   # Optimised GCC builds (the default one) vectorize every contact-law
@@ -195,7 +283,7 @@ if(GRANHEAT_TESTS)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$"
      AND NOT GRANHEAT_SANITIZE)
     add_test(NAME SimdKernels.LawsAreVectorized
-      COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_vectorized.sh "$<TARGET_OBJECTS:granheat_core>"
+      COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_vectorized.sh "$<TARGET_OBJECTS:granheat_module_forces>"
       COMMAND_EXPAND_LISTS)
   endif()
 endif()
@@ -206,8 +294,7 @@ endif()
 # -DCMAKE_C_COMPILER=clang). They link granheat_fuzz_subject, the sources
 # they exercise (the config parser and the HDF5 reader, with what those
 # call), instrumented for coverage + ASan + UBSan so that the fuzzers see
-# into all of it; building it instead of the whole of granheat_core keeps
-# the fuzz gate short. A new dependency of these sources shows as an
+# into all of it; building only these keeps the fuzz gate short. A new dependency of these sources shows as an
 # undefined reference when the fuzzers link: add its source here.
 # ---------------------------------------------------------------------------
 option(GRANHEAT_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
@@ -216,11 +303,16 @@ if(GRANHEAT_FUZZ)
     message(FATAL_ERROR "GRANHEAT_FUZZ=ON needs clang: configure with "
                         "-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
   endif()
-  granheat_add_library(granheat_fuzz_subject
+  add_library(granheat_fuzz_subject STATIC
     ${PROJECT_SOURCE_DIR}/src/scenario/config.cpp
     ${PROJECT_SOURCE_DIR}/src/scenario/derived.cpp
     ${PROJECT_SOURCE_DIR}/src/contact/restitution.cpp
     ${PROJECT_SOURCE_DIR}/src/io/hdf5_file.cpp)
+  granheat_library_settings(granheat_fuzz_subject)
+  # HDF5 public: the HDF5 fuzzer and the seed generator call libhdf5 too.
+  target_link_libraries(granheat_fuzz_subject PUBLIC granheat_module_core ${HDF5_C_LIBRARIES}
+    PRIVATE tomlplusplus::tomlplusplus)
+  target_include_directories(granheat_fuzz_subject SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
   set(GRANHEAT_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
   target_compile_options(granheat_fuzz_subject PUBLIC -fsanitize=fuzzer-no-link ${GRANHEAT_FUZZ_FLAGS})
   target_link_options(granheat_fuzz_subject PUBLIC -fsanitize=address,undefined)
