@@ -174,13 +174,13 @@ granheat_module(integrate PUBLIC core state cell)
 granheat_module(contact PUBLIC core)
 granheat_module(forces PUBLIC core state cell contact)
 granheat_module(neighbor PUBLIC core state cell)
-granheat_module(thermal PUBLIC core forces
+granheat_module(thermal PUBLIC core state cell contact forces
   PRIVATE SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr SUNDIALS::sunmatrixsparse
           SUNDIALS::nvecserial)
 granheat_module(measure PUBLIC core state cell forces thermal)
 granheat_module(io PUBLIC core state cell thermal measure PRIVATE ${HDF5_C_LIBRARIES})
 target_include_directories(granheat_module_io SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
-granheat_module(scenario PUBLIC core state cell contact thermal io PRIVATE tomlplusplus::tomlplusplus)
+granheat_module(scenario PUBLIC core state cell contact forces thermal io PRIVATE tomlplusplus::tomlplusplus)
 granheat_module(app PUBLIC core state cell integrate contact forces neighbor thermal measure io scenario)
 
 # Every module not yet in the order fails here (and in check_layers.sh).
