@@ -219,6 +219,7 @@ constexpr Choices<CvodeLinearSolver, 2> kCvodeLinearSolvers{
 template <class E, std::size_t N>
 std::vector<std::string> choice_names(const Choices<E, N>& choices) {
   std::vector<std::string> names;
+  names.reserve(N);
   for (const auto& c : choices) names.emplace_back(c.first);
   return names;
 }
