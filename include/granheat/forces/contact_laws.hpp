@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "granheat/cell/lees_edwards_image.hpp"
 #include "granheat/contact/contact_model.hpp"
 #include "granheat/core/types.hpp"
 
@@ -23,16 +24,13 @@ namespace granheat {
 
 namespace detail {
 
-// Listed pairs per block, at most 256 (places are bytes). Measured (1
-// thread, 5000 grains, interleaved runs, min of 6-8): 192 is 3-7 % faster
-// per step than 128, and 128 3-6 % faster than 64 (per-block overheads, lanes
-// rounded up to whole vectors); 32 is 15 % slower than 64, and 256 60 %
-// slower than 192: probably 4 KB aliasing, its arrays lying 2 KB apart.
+// Listed pairs per block, at most 256 (places are bytes): the per-block
+// overheads fall with the size, up to where the block's arrays start to
+// alias (the sizes tried: docs/bench.md, "What the code's choices rest on").
 inline constexpr std::size_t kContactBlock = 192;
 // The length of ContactBlock's arrays: a cache line more than a block, so
 // that they do not lie a multiple of 4 KB (nor 2 KB) apart, and the loads of
-// one do not wait on stores to another (4 KB aliasing): 2-3 % faster per
-// step than unpadded, at 128 and at 192.
+// one do not wait on stores to another (4 KB aliasing).
 inline constexpr std::size_t kBlockArray = kContactBlock + 8;
 inline constexpr std::size_t kWidestVector = 8;  // doubles in an AVX-512 register
 static_assert(kContactBlock % kWidestVector == 0);
@@ -104,22 +102,12 @@ struct LawInputs {
   Real dt = 0.0;
 };
 
-// Flags of a kernel: which laws and which per-contact results.
-struct LawFlags {
-  bool rolling = false, twisting = false;
-  bool energy = false;  // b.elastic (stored energy, observers)
-  [[nodiscard]] int index() const { return (rolling ? 1 : 0) | (twisting ? 2 : 0) | (energy ? 4 : 0); }
-};
-
 using ContactLawsKernel = void (*)(const ContactModel& model, const LawInputs& in, ContactBlock& b);
-
-// The kernel of the selected instruction set for these flags.
-ContactLawsKernel contact_laws_kernel(LawFlags flags);
 
 // Stage 1's geometry (contact_pass.hpp, gather_touching), compiled per
 // instruction set like the laws: for every listed pair q of a block, the
-// nearest Lees-Edwards image of j seen from i (the arithmetic of
-// LeesEdwardsCell::nearest_image), its squared distance and whether the
+// nearest Lees-Edwards image of j seen from i (LeesEdwardsImages, the
+// arithmetic of LeesEdwardsCell::nearest_image), its squared distance and whether the
 // grains touch, into b.pair_*, and whether one of them separated this step
 // (b.any_separated); one pair per lane, the grains' numbers gathered from
 // the arrays. Then the touching pairs' slots, grains and geometry at places
@@ -131,9 +119,7 @@ struct PairGeometryInputs {
   const Index* second = nullptr;
   const Real* contact_radius = nullptr;  // the pairs' a of the last step (0: not touching then)
   std::size_t first_slot = 0;            // the table slot of the block's first pair
-  Real length[3] = {1.0, 1.0, 1.0};
-  Real inverse_length[3] = {1.0, 1.0, 1.0};  // 1 / length, as the cell keeps them
-  Real shear_offset = 0.0;
+  LeesEdwardsImages images;  // the cell's (LeesEdwardsCell::images)
 };
 using PairGeometryKernel = void (*)(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b);
 PairGeometryKernel pair_geometry_kernel();
@@ -156,9 +142,36 @@ struct ConductionInputs {
   Real gradient[kMaxFusedFields][3] = {};  // G_f
 };
 using ConductionKernel = void (*)(const ConductionInputs& in, ContactBlock& b);
-// The kernel for 0 (conductances only) to kMaxFusedFields fields, with one
-// conductivity (in.uniform_conductivity >= 0) or per-grain ones.
-ConductionKernel conduction_kernel(std::size_t fields, bool uniform);
+
+// The kernels a contact pass runs for one contact model, of the instruction
+// set in use: selected once for the model (select_contact_kernels; the
+// threaded pass keeps them, and selects again only when the model's laws or
+// the instruction set change), so that the pass's blocks call them through
+// these pointers without a dispatch of their own.
+struct ContactKernels {
+  // The model's laws (its rolling and twisting), without and with the
+  // stored elastic energy (b.elastic, for observers).
+  ContactLawsKernel laws = nullptr;
+  ContactLawsKernel laws_with_energy = nullptr;
+  PairGeometryKernel geometry = nullptr;
+  // [fields][uniform]: 0 (conductances only) to kMaxFusedFields fields, with
+  // per-grain conductivities (0) or one (1, in.uniform_conductivity >= 0).
+  ConductionKernel conduction[kMaxFusedFields + 1][2] = {};
+  // What they were selected for.
+  bool rolling = false, twisting = false;
+  unsigned selection = 0;  // simd_selection() then
+
+  [[nodiscard]] bool selected_for(const ContactModel& model) const;
+};
+ContactKernels select_contact_kernels(const ContactModel& model);
+// Counts the choices of instruction set (the first, then each
+// select_simd_kernel): kernels selected under another count are stale.
+unsigned simd_selection();
+
+inline bool ContactKernels::selected_for(const ContactModel& model) const {
+  return geometry != nullptr && rolling == model.use_rolling && twisting == model.use_twisting &&
+         selection == simd_selection();
+}
 
 }  // namespace detail
 

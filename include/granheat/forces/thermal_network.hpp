@@ -1,12 +1,11 @@
 #pragma once
 // ThermalNetwork: the conducting contacts of one contact pass as flat arrays
-// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image), and the
-// pass observer that records it. In forces/, the pass that fills it; the
-// thermal integrators (thermal/) read it.
+// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image). In
+// forces/, with the pass that fills it (network_recorder.hpp); the thermal
+// integrators (thermal/) read it.
 #include <vector>
 
 #include "granheat/core/types.hpp"
-#include "granheat/forces/contact_pass.hpp"
 
 namespace granheat {
 
@@ -42,13 +41,6 @@ struct ThermalNetwork {
     }
     return c;
   }
-};
-
-// Contact-pass observer: records the conducting network (same pass as the
-// forces, no second pass over the neighbour list).
-struct NetworkRecorder {
-  ThermalNetwork* network;
-  void operator()(const ContactRecord& c) const { network->push_back(c.i, c.j, c.conductance, c.branch); }
 };
 
 }  // namespace granheat
