@@ -8,8 +8,8 @@
 #include "granheat/cell/lees_edwards_cell.hpp"
 #include "granheat/contact/contact_table.hpp"
 #include "granheat/forces/contact_pass.hpp"
+#include "granheat/forces/thermal_network.hpp"
 #include "granheat/state/particles.hpp"
-#include "granheat/thermal/thermal_network.hpp"
 
 namespace granheat {
 

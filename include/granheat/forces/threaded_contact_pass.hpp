@@ -23,7 +23,7 @@
 #include "granheat/core/parallel.hpp"
 #include "granheat/forces/contact_pass.hpp"
 #include "granheat/forces/network_recorder.hpp"
-#include "granheat/thermal/thermal_network.hpp"
+#include "granheat/forces/thermal_network.hpp"
 
 namespace granheat {
 

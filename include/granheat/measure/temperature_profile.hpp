@@ -5,8 +5,8 @@
 // every bin towards its initial value.
 #include <vector>
 
+#include "granheat/forces/thermal_network.hpp"
 #include "granheat/state/particles.hpp"
-#include "granheat/thermal/thermal_network.hpp"
 #include "granheat/thermal/thermal_state.hpp"
 
 namespace granheat {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "granheat/core/permute.hpp"
-#include "granheat/thermal/thermal_network.hpp"
+#include "granheat/forces/thermal_network.hpp"
 #include "granheat/scenario/config.hpp"
 #include "granheat/state/particles.hpp"
 #include "granheat/thermal/thermal_state.hpp"

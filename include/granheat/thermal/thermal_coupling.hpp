@@ -11,9 +11,9 @@
 #include "granheat/cell/lees_edwards_cell.hpp"
 #include "granheat/contact/contact_table.hpp"
 #include "granheat/forces/contact_pass.hpp"
+#include "granheat/forces/thermal_network.hpp"
 #include "granheat/state/particles.hpp"
 #include "granheat/thermal/thermal_integrator.hpp"
-#include "granheat/thermal/thermal_network.hpp"
 #include "granheat/thermal/thermal_state.hpp"
 
 namespace granheat {

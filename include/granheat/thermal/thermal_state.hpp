@@ -19,7 +19,7 @@
 
 #include "granheat/core/types.hpp"
 #include "granheat/forces/network_recorder.hpp"
-#include "granheat/thermal/thermal_network.hpp"
+#include "granheat/forces/thermal_network.hpp"
 
 namespace granheat {
 

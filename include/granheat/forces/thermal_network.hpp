@@ -1,6 +1,8 @@
 #pragma once
 // ThermalNetwork: the conducting contacts of one contact pass as flat arrays
-// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image).
+// (pairs, conductance H_c of eq. 4, branch r_c to j's nearest image). In
+// forces/, with the pass that fills it (network_recorder.hpp); the thermal
+// integrators (thermal/) read it.
 #include <vector>
 
 #include "granheat/core/types.hpp"
