@@ -273,6 +273,13 @@ if(GRANHEAT_TESTS)
   # Each module includes only the modules below it, and those its target links.
   add_test(NAME Layers.DependencyDirection
     COMMAND sh ${PROJECT_SOURCE_DIR}/scripts/check_layers.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/granheat_layers.txt)
+  # The validation report's numerics (validation/granheat_report), with Debian's
+  # interpreter: it has numpy, scipy and h5py (the first python3 on PATH may not).
+  if(EXISTS /usr/bin/python3)
+    add_test(NAME ValidationReport.PythonUnitTests
+      COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/validation/tests
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/validation)
+  endif()
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
       COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_module_forces>"

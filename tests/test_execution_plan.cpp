@@ -108,8 +108,7 @@ TEST(Simulation, HeatCapacityComesFromTheGrains) {
   Particles p = reference.particles();
   for (std::size_t i = 0; i < p.size(); ++i) p.heat_capacity[i] = (1.0 + static_cast<Real>(i % 7)) * p.mass[i];
   const Simulation sim(c, p, reference.cell());
-  for (std::size_t i = 0; i < p.size(); ++i)
-    EXPECT_DOUBLE_EQ(sim.thermal().capacity[i], 0.5 * p.heat_capacity[i]) << i;
+  for (std::size_t i = 0; i < p.size(); ++i) EXPECT_DOUBLE_EQ(sim.thermal().capacity[i], 0.5 * p.heat_capacity[i]) << i;
 }
 
 // The fused path (explicit integrator, kick and thermal update on the

@@ -155,23 +155,23 @@ void Simulation::state_fields(Self& self, Fields& f) {
   f.scalar("last_power", self.budget_.last_power);
   f.scalar("has_last_power", self.budget_.has_last_power);
   if (!self.thermal_.enabled()) return;
-  auto thermal = f.sub("thermal");
-  ThermalState::state_fields(self.thermal_.state(), thermal);
+  auto thermal_fields = f.sub("thermal");
+  ThermalState::state_fields(self.thermal_.state(), thermal_fields);
   const std::size_t n = self.particles_.size();
-  thermal.array("heat_deposit", self.heating_.heat_deposit(), n);
+  thermal_fields.array("heat_deposit", self.heating_.heat_deposit(), n);
   if (!self.thermal_.reference_diameter().empty())
-    thermal.array("reference_diameter", self.thermal_.reference_diameter(), n);
+    thermal_fields.array("reference_diameter", self.thermal_.reference_diameter(), n);
 }
 
 void Simulation::save_state(io::Hdf5File& f, const std::string& g) const {
   Writer out{f, g};
-  auto particles = out.sub("particles");
-  Particles::fields(particles_, particles, particles_.size());
-  CellState cell = CellState::of(cell_);
-  auto cell_group = out.sub("cell");
-  CellState::fields(cell, cell_group);
-  auto contacts = out.sub("contacts");
-  ContactTable::fields(table_, contacts, table_.size(), particles_.size());
+  auto particle_fields = out.sub("particles");
+  Particles::fields(particles_, particle_fields, particles_.size());
+  const CellState cell_state = CellState::of(cell_);
+  auto cell_fields = out.sub("cell");
+  CellState::fields(cell_state, cell_fields);
+  auto contact_fields = out.sub("contacts");
+  ContactTable::fields(table_, contact_fields, table_.size(), particles_.size());
   state_fields(*this, out);
 }
 
@@ -182,8 +182,8 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   particles_ = std::move(saved);
   cell_ = read_cell(f, g + "/cell");
   const Reader in{f, g};
-  const Reader contacts = in.sub("contacts");
-  ContactTable::fields(table_, contacts, f.read_int(g + "/contacts/first").size(), n);
+  const Reader contact_fields = in.sub("contacts");
+  ContactTable::fields(table_, contact_fields, f.read_int(g + "/contacts/first").size(), n);
   if (thermal_.enabled() && !f.exists(g + "/thermal"))
     throw IoError("checkpoint: no thermal state, but the config enables the thermal model");
   state_fields(*this, in);

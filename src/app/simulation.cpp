@@ -187,7 +187,7 @@ void Simulation::begin_thermal_step(const StepPlan& plan) {
 }
 
 ContactPassTotals Simulation::contact_pass(const StepPlan& plan, std::vector<PassMeasurement>* measured) {
-  auto t = timers_.time(!plan.kick_in_pass ? Phase::Contacts
+  auto t = timers_.time(!plan.kick_in_pass   ? Phase::Contacts
                         : plan.fused_thermal ? Phase::PassKickThermal
                                              : Phase::PassKick);
   ThreadedPassRequest request;
@@ -206,12 +206,12 @@ ContactPassTotals Simulation::contact_pass(const StepPlan& plan, std::vector<Pas
   } else if (plan.kick_in_pass) {
     kick_partials_.resize(static_cast<std::size_t>(std::max(1, threads_)));
     const FusedThermalStep* fused = fused_step(plan);
-    totals = pass_.run(particles_, cell_, table_, model_, dt_, request,
-                       [&](std::size_t k, std::size_t begin, std::size_t end) {
-                         kick_partials_[k] = reduce_chunk_blocks(
-                             begin, end, detail::kGrainBlock, KickSums{},
-                             [&](std::size_t b, std::size_t e, KickSums& partial) { kick_block(b, e, fused, partial); });
-                       });
+    totals = pass_.run(
+        particles_, cell_, table_, model_, dt_, request, [&](std::size_t k, std::size_t begin, std::size_t end) {
+          kick_partials_[k] = reduce_chunk_blocks(
+              begin, end, detail::kGrainBlock, KickSums{},
+              [&](std::size_t b, std::size_t e, KickSums& partial) { kick_block(b, e, fused, partial); });
+        });
   } else {
     totals = pass_.run(particles_, cell_, table_, model_, dt_, request);
   }
@@ -389,15 +389,15 @@ Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
   m.thermal = measure_thermal();
   m.external_work = budget_.external_work;
   m.heat_generated = budget_.heat_generated;
-  BlowUpCheck::Step step;
-  step.steps = steps_;
-  step.time = time_;
-  step.compression = phase_ == SimulationPhase::Compression;
-  step.sizes_change = config_.material.thermal_expansion != 0.0;
-  step.max_overlap_ratio = overlap.max_ratio;
-  step.overlap_i = overlap.i;
-  step.overlap_j = overlap.j;
-  blow_up_.check(m, particles_, cell_, step);
+  BlowUpCheck::Step at;
+  at.steps = steps_;
+  at.time = time_;
+  at.compression = phase_ == SimulationPhase::Compression;
+  at.sizes_change = config_.material.thermal_expansion != 0.0;
+  at.max_overlap_ratio = overlap.max_ratio;
+  at.overlap_i = overlap.i;
+  at.overlap_j = overlap.j;
+  blow_up_.check(m, particles_, cell_, at);
   return m;
 }
 
@@ -405,7 +405,8 @@ ThermalMeasurement Simulation::measure_thermal() const {
   if (!thermal_.enabled()) return {};
   ThermalMeasurement m = measure_heat_flux(thermal_.state(), thermal_network(), particles_, cell_, threads_);
   const auto bins = static_cast<std::size_t>(config_.output.profile_bins);
-  if (bins > 0) m.profile = temperature_profile(thermal_.state(), thermal_network(), particles_, cell_.lengths().y(), bins);
+  if (bins > 0)
+    m.profile = temperature_profile(thermal_.state(), thermal_network(), particles_, cell_.lengths().y(), bins);
   return m;
 }
 

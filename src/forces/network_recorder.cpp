@@ -22,8 +22,8 @@ void record_conduction_network(const Particles& p, const LeesEdwardsCell& cell, 
     const Real overlap = reach - dist;
     const Real a = contact::contact_radius(contact::pair_diameter(p.diameter[i], p.diameter[j]), overlap);
     const Real h = contact::conductance(a, p.conductivity[i], p.conductivity[j]);
-    record(ContactRecord{c, i, j, img.branch, img.branch * (1.0 / dist), overlap, a, Vec3::Zero(), Vec3::Zero(), h,
-                         0.0, 0.0});
+    record(ContactRecord{c, i, j, img.branch, img.branch * (1.0 / dist), overlap, a, Vec3::Zero(), Vec3::Zero(), h, 0.0,
+                         0.0});
   }
 }
 

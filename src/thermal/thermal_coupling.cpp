@@ -8,8 +8,8 @@
 
 namespace granheat {
 
-ThermalCoupling::ThermalCoupling(ThermalState state, std::unique_ptr<ThermalIntegrator> integrator,
-                                 const Particles& p, const Parameters& parameters)
+ThermalCoupling::ThermalCoupling(ThermalState state, std::unique_ptr<ThermalIntegrator> integrator, const Particles& p,
+                                 const Parameters& parameters)
     : state_(std::move(state)), parameters_(parameters), peculiar_velocity_(p.size()) {
   set_integrator(std::move(integrator));
   uniform_conductivity_ = uniform_conductivity(p.conductivity);  // ks never changes (a sort permutes it)
@@ -42,9 +42,8 @@ bool ThermalCoupling::finish_step(bool fused, Real stable, Real dt, Particles& p
   // Unless the fused step was taken: the integrator over the network, with
   // the peculiar velocities v'_i (the fused step forms them on the fly).
   if (!(fused && explicit_->finish_fused_step(state_, stable, dt))) {
-    parallel_for(p.size(), threads, [&](std::size_t i) {
-      peculiar_velocity_[i] = cell.peculiar_velocity(p.velocity[i], p.position[i]);
-    });
+    parallel_for(p.size(), threads,
+                 [&](std::size_t i) { peculiar_velocity_[i] = cell.peculiar_velocity(p.velocity[i], p.position[i]); });
     integrator_->advance(state_, network(p, cell, table), p.position, peculiar_velocity_, dt);
   }
   if (reference_diameter_.empty()) return false;

@@ -33,13 +33,13 @@ struct StepPlan {
 class ExecutionPlan {
  public:
   struct Inputs {
-    bool thermal = false;                // the thermal model is on
-    bool explicit_integrator = false;    // it is the explicit integrator (the fused step)
-    bool network_sources = false;        // a heating source needs the conducting grains (slab power)
-    bool deposit_sources = false;        // a heating source needs this pass's heat deposit (shear heating)
-    std::size_t fields = 0;              // temperature fields
-    std::size_t max_fused_fields = 0;    // the most the contact pass fuses
-    long solve_every = 1;                // a thermal step every this many steps
+    bool thermal = false;              // the thermal model is on
+    bool explicit_integrator = false;  // it is the explicit integrator (the fused step)
+    bool network_sources = false;      // a heating source needs the conducting grains (slab power)
+    bool deposit_sources = false;      // a heating source needs this pass's heat deposit (shear heating)
+    std::size_t fields = 0;            // temperature fields
+    std::size_t max_fused_fields = 0;  // the most the contact pass fuses
+    long solve_every = 1;              // a thermal step every this many steps
   };
 
   ExecutionPlan() = default;
@@ -48,7 +48,8 @@ class ExecutionPlan {
       for (const bool measured : {false, true}) {
         StepPlan& s = plans_[index(thermal_step, measured)];
         s.thermal = in.thermal && thermal_step;
-        s.fused_thermal = s.thermal && in.explicit_integrator && !in.network_sources && in.fields <= in.max_fused_fields;
+        s.fused_thermal =
+            s.thermal && in.explicit_integrator && !in.network_sources && in.fields <= in.max_fused_fields;
         s.kick_in_pass = !measured && !(s.fused_thermal && in.deposit_sources);
         s.thermal_setup_before_pass = s.fused_thermal && s.kick_in_pass;
         s.record_network = (s.thermal && !s.fused_thermal) || (measured && in.thermal);
@@ -63,9 +64,7 @@ class ExecutionPlan {
   }
 
  private:
-  static std::size_t index(bool thermal_step, bool measured) {
-    return (thermal_step ? 2U : 0U) + (measured ? 1U : 0U);
-  }
+  static std::size_t index(bool thermal_step, bool measured) { return (thermal_step ? 2U : 0U) + (measured ? 1U : 0U); }
   std::array<StepPlan, 4> plans_{};
   long solve_every_ = 1;
   bool thermal_ = false;

@@ -208,10 +208,10 @@ class Simulation {
   ThreadedContactPass pass_;
   int threads_ = 1;
   const FusedThermalStep* fused_ = nullptr;  // this step's fused thermal step (begin_thermal_step)
-  KickSums kick_sums_;                     // this step's second kick (second_kick)
-  std::vector<KickSums> kick_partials_;    // per chunk of grains, when the kick runs in the contact pass
-  PermutationScratch sort_scratch_;        // sort_grains, reused
-  std::vector<PassMeasurement> measured_;  // step_and_measure: one per thread, reused
+  KickSums kick_sums_;                       // this step's second kick (second_kick)
+  std::vector<KickSums> kick_partials_;      // per chunk of grains, when the kick runs in the contact pass
+  PermutationScratch sort_scratch_;          // sort_grains, reused
+  std::vector<PassMeasurement> measured_;    // step_and_measure: one per thread, reused
   EnergyBudget budget_;
   BlowUpCheck blow_up_;
   bool diameters_changed_ = false;  // thermal expansion: check the list against the new sizes

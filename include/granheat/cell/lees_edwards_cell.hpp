@@ -74,8 +74,8 @@ class LeesEdwardsCell {
   // The numbers of the image arithmetic (the SIMD kernels and the neighbour
   // list copy them into locals before their loops).
   [[nodiscard]] LeesEdwardsImages images() const {
-    return {length_.x(),         length_.y(),         length_.z(), inverse_length_.x(), inverse_length_.y(),
-            inverse_length_.z(), shear_offset_};
+    return {length_.x(),         length_.y(),         length_.z(),  inverse_length_.x(),
+            inverse_length_.y(), inverse_length_.z(), shear_offset_};
   }
 
   // Affine strain rate of each axis, dL/dt / L.

@@ -9,11 +9,23 @@ namespace granheat {
 // The last three are phases the execution plan runs fused (app/execution_plan.hpp):
 // the second kick on the contact pass's threads, with the fused thermal update or not,
 // and the fused thermal update with the kick after the pass.
-enum class Phase { Neighbor, Contacts, Integrate, Thermal, Measure, Output, PassKick, PassKickThermal, KickThermal, Count };
+enum class Phase {
+  Neighbor,
+  Contacts,
+  Integrate,
+  Thermal,
+  Measure,
+  Output,
+  PassKick,
+  PassKickThermal,
+  KickThermal,
+  Count
+};
 
 inline constexpr std::array<std::string_view, static_cast<int>(Phase::Count)> kPhaseNames = {
-    "neighbour list", "contact pass", "integration", "thermal", "measurements", "output",
-    "contacts + kick", "contacts + kick + thermal", "kick + thermal"};
+    "neighbour list", "contact pass", "integration",     "thermal",
+    "measurements",   "output",       "contacts + kick", "contacts + kick + thermal",
+    "kick + thermal"};
 
 class Timers {
  public:

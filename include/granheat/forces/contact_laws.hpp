@@ -119,7 +119,7 @@ struct PairGeometryInputs {
   const Index* second = nullptr;
   const Real* contact_radius = nullptr;  // the pairs' a of the last step (0: not touching then)
   std::size_t first_slot = 0;            // the table slot of the block's first pair
-  LeesEdwardsImages images;  // the cell's (LeesEdwardsCell::images)
+  LeesEdwardsImages images;              // the cell's (LeesEdwardsCell::images)
 };
 using PairGeometryKernel = void (*)(const PairGeometryInputs& in, std::size_t pairs, ContactBlock& b);
 PairGeometryKernel pair_geometry_kernel();

@@ -98,8 +98,8 @@ class ThreadedContactPass {
             return detail::contact_range_for<detail::kMaxFusedFields>(
                 p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, sink);
           NoObserver none;
-          return detail::contact_range_for<detail::kMaxFusedFields>(
-              p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, none);
+          return detail::contact_range_for<detail::kMaxFusedFields>(p, cell, table, model, kernels, dt, begin, end, out,
+                                                                    request.conduction, request.prefetch_rows, none);
         },
         after);
   }
@@ -121,8 +121,8 @@ class ThreadedContactPass {
         p, table, request,
         [&](int t, std::size_t begin, std::size_t end, const PassSinks& out, detail::SinkObserver& sink) {
           auto both = observe_all(sink, observers[static_cast<std::size_t>(t)]);
-          return detail::contact_range_for<detail::kMaxFusedFields>(
-              p, cell, table, model, kernels, dt, begin, end, out, request.conduction, request.prefetch_rows, both);
+          return detail::contact_range_for<detail::kMaxFusedFields>(p, cell, table, model, kernels, dt, begin, end, out,
+                                                                    request.conduction, request.prefetch_rows, both);
         },
         detail::NoGrainWork{});
   }
@@ -136,7 +136,7 @@ class ThreadedContactPass {
     std::size_t low = 0;  // the smallest grain index the chunk touches (its sums are [low, n))
     bool clean = false;   // every sum above is zero (the reduction zeroes what it added)
   };
-  std::vector<Scratch> scratch_;  // one per thread; thread 0 uses only its network and totals
+  std::vector<Scratch> scratch_;    // one per thread; thread 0 uses only its network and totals
   detail::ContactKernels kernels_;  // of the last model
 
   // The kernels of `model`, selected when it is the first model or its laws

@@ -30,7 +30,7 @@ class BlowUpCheck {
   [[nodiscard]] Real overlap_alarm() const { return overlap_alarm_; }
 
  private:
-  Real overlap_alarm_ = 0.2;  // largest overlap / d_ij of a sane run
+  Real overlap_alarm_ = 0.2;   // largest overlap / d_ij of a sane run
   bool has_baseline_ = false;  // KE + EE - W + Q at the first measured step
   Real baseline_ = 0.0;
 };

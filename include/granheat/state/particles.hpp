@@ -23,9 +23,10 @@ struct Particles {
   std::vector<Vec3> torque;
   std::vector<Real> diameter;
   std::vector<Real> mass;
-  std::vector<Real> inertia;        // moment of inertia m d^2 / 10 of a solid sphere
-  std::vector<Real> conductivity;   // ks of each grain
-  std::vector<Real> heat_capacity;  // m_i c_p: the grain's heat capacity (the thermal model's C_i, times thermal.time_scale)
+  std::vector<Real> inertia;       // moment of inertia m d^2 / 10 of a solid sphere
+  std::vector<Real> conductivity;  // ks of each grain
+  std::vector<Real>
+      heat_capacity;  // m_i c_p: the grain's heat capacity (the thermal model's C_i, times thermal.time_scale)
 
   [[nodiscard]] std::size_t size() const { return position.size(); }
 

@@ -245,8 +245,8 @@ struct StageFourHeat {
 template <bool Rolling, bool Twisting, std::size_t Fields, class Observer>
 ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell, ContactTable& table,
                                 const ContactModel& model, const ContactKernels& kernels, Real dt, std::size_t begin,
-                                std::size_t end, const PassSinks& out, const ConductionInPass& heat,
-                                bool prefetch_rows, Observer& observe) {
+                                std::size_t end, const PassSinks& out, const ConductionInPass& heat, bool prefetch_rows,
+                                Observer& observe) {
   constexpr bool kConduct = Fields > 0;
   constexpr bool kRecord = !std::is_same_v<Observer, NoObserver>;
   // The stored elastic energy, unless the observer says it never reads it.
@@ -340,9 +340,9 @@ ContactPassTotals contact_range(const Particles& p, const LeesEdwardsCell& cell,
 // compile-time constants: one call through a table of its instantiations,
 // entry 4 fields + 2 twisting + rolling.
 template <class Observer>
-using ContactRange = ContactPassTotals (*)(const Particles&, const LeesEdwardsCell&, ContactTable&,
-                                           const ContactModel&, const ContactKernels&, Real, std::size_t, std::size_t,
-                                           const PassSinks&, const ConductionInPass&, bool, Observer&);
+using ContactRange = ContactPassTotals (*)(const Particles&, const LeesEdwardsCell&, ContactTable&, const ContactModel&,
+                                           const ContactKernels&, Real, std::size_t, std::size_t, const PassSinks&,
+                                           const ConductionInPass&, bool, Observer&);
 template <class Observer, std::size_t... Entry>
 constexpr std::array<ContactRange<Observer>, sizeof...(Entry)> contact_ranges(
     std::index_sequence<Entry...> /*unused*/) {
