@@ -1,7 +1,7 @@
 #include "granheat/app/batch.hpp"
 
 #include <fcntl.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +23,7 @@
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/io/file_lock.hpp"
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/measure/steady_state.hpp"
 
@@ -52,20 +53,56 @@ std::string error_from_log(const std::string& path) {
   return error.empty() ? "no error message (see " + path + ")" : error;
 }
 
+// Starts `args` with stdout and stderr appended to `log`. The child dies
+// with the batch: PR_SET_PDEATHSIG delivers SIGTERM to it (the run
+// checkpoints and stops) when the batch ends however it ends, even by
+// SIGKILL, so no run goes on as an orphan that a later --resume would race.
+// (It survives exec, also through a wrapper script that execs granheat.)
 pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log) {
   std::vector<char*> argv;
   argv.reserve(args.size() + 1);
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, args[0].c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw IoError("cannot start '" + args[0] + "': " + std::strerror(rc));
+  int report[2];  // the child's errno if it cannot exec (closed on exec)
+  if (::pipe2(report, O_CLOEXEC) != 0)
+    throw IoError("cannot start '" + args[0] + "': " + std::strerror(errno));
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    const int err = errno;
+    ::close(report[0]);
+    ::close(report[1]);
+    throw IoError("cannot start '" + args[0] + "': " + std::strerror(err));
+  }
+  if (pid == 0) {  // the child: async-signal-safe calls only, until exec
+    auto fail = [&] {
+      const int err = errno;
+      (void)!::write(report[1], &err, sizeof err);
+      ::_exit(127);
+    };
+    if (::prctl(PR_SET_PDEATHSIG, SIGTERM) != 0) fail();
+    if (::getppid() != parent) ::_exit(128 + SIGTERM);  // the batch died before the prctl
+    const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (out < 0 || ::dup2(out, STDOUT_FILENO) < 0 || ::dup2(out, STDERR_FILENO) < 0) fail();
+    if (out > STDERR_FILENO) ::close(out);
+    const int in = ::open("/dev/null", O_RDONLY);
+    if (in < 0 || ::dup2(in, STDIN_FILENO) < 0) fail();
+    if (in > STDERR_FILENO) ::close(in);
+    ::execve(argv[0], argv.data(), environ);
+    fail();
+  }
+  ::close(report[1]);
+  int err = 0;
+  ssize_t got = 0;
+  do {
+    got = ::read(report[0], &err, sizeof err);
+  } while (got < 0 && errno == EINTR);
+  ::close(report[0]);
+  if (got == static_cast<ssize_t>(sizeof err)) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    throw IoError("cannot start '" + args[0] + "' (log '" + log + "'): " + std::strerror(err));
+  }
   return pid;
 }
 
@@ -152,13 +189,31 @@ BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_check
   return t;
 }
 
+io::FileLock lock_batch_output(const Sweep& sweep) {
+  std::error_code ec;
+  fs::create_directories(sweep.output_dir, ec);
+  if (ec || !fs::is_directory(sweep.output_dir))
+    throw ConfigError("output_dir", "cannot use '" + sweep.output_dir + "' as the output directory: " +
+                                        (ec ? ec.message() : std::string("not a directory")));
+  return io::FileLock::acquire((fs::path(sweep.output_dir) / "batch.lock").string(),
+                               "the batch output directory '" + sweep.output_dir + "'");
+}
+
 std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& options, BatchReport& report) {
   const std::string exe = options.executable.empty() ? self_executable() : options.executable;
   std::vector<BatchTask> tasks;
-  std::vector<std::string> existing;
+  std::vector<std::string> existing, busy;
   for (std::size_t r = 0; r < sweep.runs.size(); ++r) {
     if (static_cast<int>(r % static_cast<std::size_t>(options.shard_count)) != options.shard_index) continue;
     const std::string out = sweep.runs[r].config.output.file;
+    // A run another live process owns (a run started by hand, or one a
+    // killed batch left behind) is never restarted or overwritten.
+    if (const std::string lock = io::output_lock_path(out); io::FileLock::held_elsewhere(lock)) {
+      const std::string pid = io::FileLock::owner(lock);
+      busy.push_back("run " + sweep.runs[r].name + ": output '" + out + "' is in use by another process (" +
+                     (pid.empty() ? "" : "pid " + pid + " ") + "holds the lock '" + lock + "')");
+      continue;
+    }
     const std::string status = run_status(out);
     if (options.resume && status == "complete") {
       ++report.skipped;
@@ -169,6 +224,9 @@ std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& option
         options.resume && fs::exists(checkpoint_path_for(out)) && (status == "running" || status == "interrupted");
     tasks.push_back(make_batch_task(sweep, r, restart, exe));
   }
+  if (!busy.empty())
+    throw IoError(busy.front() + (busy.size() > 1 ? " (and " + std::to_string(busy.size() - 1) + " more)" : "") +
+                  ": not started; wait for it to end or stop it");
   if (!existing.empty())
     throw ConfigError("output_dir", std::to_string(existing.size()) + " outputs exist already (e.g. '" +
                                         existing.front() +
@@ -245,7 +303,7 @@ std::string record_batch_outcome(BatchReport& report, const std::string& run_nam
 
 BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log) {
   if (options.jobs < 1) throw ConfigError("--jobs", "must be at least 1");
-  fs::create_directories(sweep.output_dir);
+  const io::FileLock lock = lock_batch_output(sweep);
   BatchReport report;
   const std::vector<BatchTask> tasks = plan_batch(sweep, options, report);
   std::deque<const BatchTask*> queue;
@@ -336,8 +394,8 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     }
   }
 
+  const io::FileLock lock = lock_batch_output(sweep);
   const fs::path dir(sweep.output_dir);
-  fs::create_directories(dir);
   std::ofstream csv(dir / "summary.csv");
   csv << "run,status";
   for (const auto& k : sweep.swept_keys) csv << "," << k;

@@ -268,8 +268,9 @@ int MpiBatch::batch_main(const std::string& sweep_path, const std::string& shard
   install_stop_handlers();
   BatchReport report;
   std::vector<BatchTask> tasks;
+  io::FileLock lock;  // rank 0: one batch at a time on the sweep's outputs, to the summary
   if (const int code = agree(rank_, rank_ == 0, log, [&] {
-        std::filesystem::create_directories(sweep.output_dir);
+        lock = lock_batch_output(sweep);
         tasks = plan_batch(sweep, options, report);
       }))
     return code;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "granheat/core/error.hpp"
+#include "granheat/io/file_lock.hpp"
 
 namespace granheat {
 
@@ -201,6 +202,9 @@ std::string checkpoint_path_for(const std::string& output) { return output + ".c
 void write_checkpoint(const std::string& checkpoint, const Simulation& sim, const std::string& output,
                       const RunProgress& progress) {
   const std::string tmp = checkpoint + ".tmp";
+  // The output's lock covers its checkpoint (a run holds it already: this
+  // shares it; another process's run on the same output makes this fail).
+  const io::FileLock lock = io::FileLock::acquire(io::output_lock_path(output), "output '" + output + "'");
   {
     io::Hdf5File f = io::Hdf5File::create(tmp);
     f.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));

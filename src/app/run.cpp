@@ -14,6 +14,7 @@
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/io/file_lock.hpp"
 #include "granheat/io/output_writer.hpp"
 namespace granheat {
 
@@ -26,6 +27,17 @@ std::string format(const char* fmt, auto... args) {
 }
 
 long steps_for(double strain, double strain_per_step) { return std::max(1L, std::lround(strain / strain_per_step)); }
+
+// Takes the lock of `output` (and of its checkpoint) before either is
+// created, truncated or reopened: a second process on the same output fails
+// here, with nothing touched.
+io::FileLock claim_output(const std::string& output, std::ostream& log) {
+  io::FileLock lock = io::FileLock::acquire(io::output_lock_path(output), "output '" + output + "'");
+  if (!lock.held())
+    log << "granheat: warning: the file system of '" << output
+        << "' does not support file locks: another process writing it would not be detected\n";
+  return lock;
+}
 
 }  // namespace
 
@@ -218,7 +230,9 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
   const DerivedParameters derived = derive_parameters(config);
   log << describe(config) << std::flush;
 
-  // Open the output first: an unwritable path fails before any work.
+  // Own and open the output first: a path another process writes, or an
+  // unwritable one, fails before any work.
+  const io::FileLock lock = claim_output(config.output.file, log);
   OutputWriter out(config.output.file, config, derived);
   out.set_attribute("status", std::string("running"));
   out.flush();
@@ -257,6 +271,11 @@ RunSummary resume_simulation(const std::string& checkpoint, const std::string& o
   const auto wall_start = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
   CheckpointHeader header = read_checkpoint_header(checkpoint);
+  if (!output.empty()) header.output = output;
+  const io::FileLock lock = claim_output(header.output, log);
+  // Read again under the lock: the process that owned the output until now
+  // may have written a later checkpoint before it released it.
+  header = read_checkpoint_header(checkpoint);
   if (!output.empty()) header.output = output;
   header.config.output.file = header.output;
   log << "resuming " << checkpoint << " at shear step " << header.progress.shear_step << " into " << header.output

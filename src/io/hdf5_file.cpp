@@ -1,9 +1,14 @@
 #include "granheat/io/hdf5_file.hpp"
 
+#include <fcntl.h>
 #include <hdf5.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -437,10 +442,27 @@ hid_t open_file(const std::string& path, unsigned flags, const char* mode) {
   return id;
 }
 
+// H5Fcreate opens with O_TRUNC and only then takes HDF5's file lock: a file
+// another process has open through HDF5 (whose lock is a flock of the whole
+// file) would be destroyed before the create fails on the lock. So the lock
+// is tried first, on a descriptor that truncates nothing.
+void refuse_if_open_elsewhere(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) return;  // H5Fcreate reports what is wrong
+  const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);  // (releases the probe's lock)
+  if (locked)
+    throw IoError("cannot create HDF5 file '" + path +
+                  "': it is open in another process (locked); it was not truncated");
+}
+
 }  // namespace
 
 Hdf5File Hdf5File::create(const std::string& path) {
   silence_hdf5();
+  refuse_if_open_elsewhere(path);
   const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (id < 0) fail("cannot create HDF5 file '" + path + "'");
   return Hdf5File(path, id);

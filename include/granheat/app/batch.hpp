@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "granheat/io/file_lock.hpp"
 #include "granheat/scenario/sweep.hpp"
 
 namespace granheat {
@@ -37,6 +38,12 @@ std::pair<int, int> parse_shard(const std::string& text);
 
 BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log);
 
+// Creates the sweep's output_dir and takes its lock (OUTPUT_DIR/batch.lock):
+// one batch at a time on a sweep's outputs; a second one gets an IoError
+// naming the lock. run_batch and write_batch_summary take it themselves; a
+// driver holds it across both (the lock is re-entrant within a process).
+io::FileLock lock_batch_output(const Sweep& sweep);
+
 // Building blocks of run_batch, shared with the MPI batch (batch_mpi.hpp).
 //
 // One run to do: run `index` of the sweep, fresh or continued from its
@@ -57,8 +64,9 @@ struct BatchOutcome {
 // run by `executable` (empty: this process's).
 BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable);
 // The tasks of this shard, in sweep order; complete runs skipped with
-// --resume are counted in report.skipped. Throws ConfigError if outputs exist
-// and neither resume nor overwrite is set.
+// --resume are counted in report.skipped. Throws IoError if another live
+// process owns a run's output (its lock is held), ConfigError if outputs
+// exist and neither resume nor overwrite is set.
 std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& options, BatchReport& report);
 // A task's process: started by the constructor (throws IoError if it cannot
 // be), polled until it ends.

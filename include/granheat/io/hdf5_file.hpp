@@ -23,7 +23,9 @@ namespace granheat::io {
 
 class Hdf5File {
  public:
-  static Hdf5File create(const std::string& path);  // create or truncate
+  // Creates or truncates; refuses (IoError, nothing truncated) a file that
+  // another process holds open through HDF5 (its file lock).
+  static Hdf5File create(const std::string& path);
   static Hdf5File open_read(const std::string& path);
   static Hdf5File open_readwrite(const std::string& path);
 

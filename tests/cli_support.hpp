@@ -1,0 +1,98 @@
+#pragma once
+// Helpers of the tests that run the granheat binary (GRANHEAT_BINARY) as a
+// user would: start it, wait for it, read its exit code and stderr, and
+// look at the files it owns.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace granheat::cli_test {
+
+namespace fs = std::filesystem;
+
+inline const std::string kDefaultConfig = std::string(GRANHEAT_SOURCE_DIR) + "/configs/default.toml";
+
+// Starts `args` (args[0] is the program) with stdout and stderr into `log`,
+// stdin from /dev/null, in working directory `cwd` (empty: this one).
+inline pid_t start(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {}) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int in = ::open("/dev/null", O_RDONLY);
+    if (fd < 0 || in < 0 || ::dup2(fd, 1) < 0 || ::dup2(fd, 2) < 0 || ::dup2(in, 0) < 0) ::_exit(126);
+    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// The exit code as a shell shows it (128 + signal when killed).
+inline int wait_exit_code(pid_t pid) {
+  int status = 0;
+  if (::waitpid(pid, &status, 0) != pid) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+inline std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+// Runs `args` to its end.
+inline Result run(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {}) {
+  Result r;
+  r.code = wait_exit_code(start(args, log, cwd));
+  r.output = read_text(log);
+  return r;
+}
+
+// True once `done()` holds, polling for at most `seconds`.
+inline bool wait_until(const std::function<bool()>& done, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+// True if some process holds a flock on `path` (tried with a shared lock,
+// released at once).
+inline bool flock_held(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);
+  return held;
+}
+
+// True while `pid` (a child of this process) has not ended (it is not reaped).
+inline bool still_running(pid_t pid) {
+  siginfo_t info{};
+  return ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == 0;
+}
+
+}  // namespace granheat::cli_test
