@@ -25,6 +25,9 @@ STATIC=(--set grains.count=300 --set output.every_time=1 --set output.snapshot_e
 run_case() {  # name config args...
   local bin=$1 dir=$2 name=$3 config=$4
   shift 4
+  # granheat run refuses an existing output (and a stale checkpoint): remove
+  # the previous run's first (not --overwrite: older binaries lack it).
+  rm -f "$dir/$name.h5" "$dir/$name.h5.ckpt.h5" "$dir/$name.h5.ckpt.h5.tmp"
   (cd "$dir" && "$bin" run "$ROOT/$config" -o "$name.h5" "$@" >"$name.log" 2>&1) ||
     { echo "$name: run failed (see $dir/$name.log)"; return 1; }
   echo "$name: ran"

@@ -87,8 +87,8 @@ case "$cmd" in
   run)
     build_release
     cd "$ROOT"
-    log "running configs/default.toml -> granheat.h5"
-    "$ROOT/$BUILD_DIR/granheat" run configs/default.toml -o granheat.h5
+    log "running configs/default.toml -> granheat.h5 (replacing the previous one)"
+    "$ROOT/$BUILD_DIR/granheat" run configs/default.toml -o granheat.h5 --overwrite
     ;;
   test)
     build_release

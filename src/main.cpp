@@ -27,10 +27,14 @@ int granheat_main(int argc, char** argv) {
   auto* run_config = run->add_option("config", config_path, "config file (TOML)");
   run->add_option("-o,--output", output, "output HDF5 file (overrides output.file)");
   auto* run_set = run->add_option("--set", overrides, "override a config key: section.key=value (TOML value)");
+  granheat::RunOptions run_options;
+  auto* run_overwrite = run->add_flag("--overwrite", run_options.overwrite,
+                                      "replace an existing output (and remove its checkpoint OUT.h5.ckpt.h5)");
   run->add_option("--restart", restart,
                   "continue the run stored in this checkpoint (OUT.h5.ckpt.h5) into its output, or into -o")
       ->excludes(run_config)
-      ->excludes(run_set);
+      ->excludes(run_set)
+      ->excludes(run_overwrite);
 
   auto* check = app.add_subcommand("check", "validate a config without running; print derived parameters");
   check->add_option("config", config_path, "config file (TOML)")->required();
@@ -85,7 +89,8 @@ int granheat_main(int argc, char** argv) {
       std::cout << "config OK\n";
       return 0;
     }
-    const granheat::RunSummary s = granheat::run_simulation(config, std::cerr);
+    run_options.inputs = {config_path};
+    const granheat::RunSummary s = granheat::run_simulation(config, std::cerr, run_options);
     return s.interrupted ? 128 + s.stop_signal : 0;
   } catch (const granheat::Error& e) {
     std::cerr << "granheat: " << e.what() << "\n";

@@ -187,6 +187,141 @@ output_dir = "out"
   EXPECT_TRUE(fs::exists(fs::path(sweep.output_dir) / "summary.csv"));
 }
 
+// A run of about a second.
+const std::vector<std::string> kQuickRun = {"--set", "grains.count=120",
+                                            "--set", "loading.strain=0.2",
+                                            "--set", "output.every_strain=0.01",
+                                            "--set", "output.snapshot_every_strain=0.1",
+                                            "--set", "preparation.relax_time=50"};
+
+std::vector<std::string> quick_args(const std::string& config, const std::vector<std::string>& extra) {
+  std::vector<std::string> a = {GRANHEAT_BINARY, "run", config};
+  a.insert(a.end(), extra.begin(), extra.end());
+  a.insert(a.end(), kQuickRun.begin(), kQuickRun.end());
+  return a;
+}
+
+// Issue 30, defect 3: `granheat run` replaced a finished output, a text file
+// and even its own config without a word.
+TEST(NoSilentOverwrite, ExistingOutputsInputsAndCheckpointsAreRefused) {
+  const fs::path dir = scratch_dir("overwrite");
+  const fs::path out = dir / "x.h5", log = dir / "run.log";
+  ASSERT_EQ(run(quick_args(kDefaultConfig, {"-o", out.string()}), log).code, 0) << read_text(log);
+  const auto size = fs::file_size(out);
+  const auto mtime = fs::last_write_time(out);
+  const fs::path text = dir / "notes.txt";
+  std::ofstream(text) << "my notes\n";
+  const fs::path config = dir / "c.toml";
+  fs::copy_file(kDefaultConfig, config);
+  const std::string config_text = read_text(config);
+  fs::create_directories(dir / "sub");
+  fs::create_symlink(config, dir / "link.toml");
+
+  struct Case {
+    const char* what;
+    std::vector<std::string> args;
+    std::string fragment;  // of the message; it also names `named`
+    std::string named;
+    fs::path cwd;
+  };
+  const std::vector<Case> cases = {
+      {"a finished output", quick_args(kDefaultConfig, {"-o", out.string()}), "exists already", out.string(), {}},
+      {"a text file", quick_args(kDefaultConfig, {"-o", text.string()}), "--overwrite", text.string(), {}},
+      {"-o the config", quick_args(config.string(), {"-o", config.string()}), "is the input file", config.string(), {}},
+      {"-o the config, --overwrite", quick_args(config.string(), {"-o", config.string(), "--overwrite"}),
+       "is the input file", config.string(), {}},
+      {"-o the config spelt otherwise", quick_args(config.string(), {"-o", (dir / "sub" / ".." / "c.toml").string()}),
+       "is the input file", "c.toml", {}},
+      {"-o a symlink to the config", quick_args(config.string(), {"-o", (dir / "link.toml").string(), "--overwrite"}),
+       "is the input file", "link.toml", {}},
+      {"output.file naming the config", quick_args("c.toml", {"--set", "output.file=\"./c.toml\""}),
+       "is the input file", "c.toml", dir},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const Result r = run(c.args, log, c.cwd);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.named), std::string::npos) << r.output;
+  }
+  // Every file is as it was.
+  EXPECT_EQ(fs::file_size(out), size);
+  EXPECT_EQ(fs::last_write_time(out), mtime);
+  expect_complete_output(out);
+  EXPECT_TRUE(read_text(text) == "my notes\n") << "the text file was replaced";
+  EXPECT_TRUE(read_text(config) == config_text) << "the config was replaced";
+  EXPECT_FALSE(fs::exists(config.string() + ".lock"));
+
+  // A checkpoint left by an earlier run (its output gone) is not discarded silently either.
+  const fs::path orphan = dir / "y.h5";
+  std::ofstream(checkpoint_path_for(orphan.string())) << "an earlier run's checkpoint";
+  const Result stale = run(quick_args(kDefaultConfig, {"-o", orphan.string()}), log);
+  EXPECT_EQ(stale.code, 2) << stale.output;
+  EXPECT_NE(stale.output.find(checkpoint_path_for(orphan.string())), std::string::npos) << stale.output;
+  EXPECT_TRUE(read_text(checkpoint_path_for(orphan.string())) == "an earlier run's checkpoint");
+  EXPECT_FALSE(fs::exists(orphan));
+
+  // --overwrite replaces the output and removes the stale checkpoint.
+  std::ofstream(checkpoint_path_for(out.string())) << "stale";
+  const Result replaced = run(quick_args(kDefaultConfig, {"-o", out.string(), "--overwrite"}), log);
+  EXPECT_EQ(replaced.code, 0) << replaced.output;
+  expect_complete_output(out);
+  EXPECT_FALSE(fs::exists(checkpoint_path_for(out.string())));
+  EXPECT_EQ(run(quick_args(kDefaultConfig, {"-o", text.string(), "--overwrite"}), log).code, 0);
+  expect_complete_output(text);
+}
+
+// --restart may not write into its own checkpoint.
+TEST(NoSilentOverwrite, RestartRefusesTheCheckpointAsItsOutput) {
+  const fs::path dir = scratch_dir("restart_into_checkpoint");
+  const fs::path out = dir / "x.h5";
+  const std::string checkpoint = checkpoint_path_for(out.string());
+  const pid_t first = start(run_args(out), dir / "first.log");
+  ASSERT_TRUE(wait_until([&] { return fs::exists(checkpoint); }, 120)) << read_text(dir / "first.log");
+  ::kill(first, SIGTERM);
+  EXPECT_EQ(wait_exit_code(first), 128 + SIGTERM) << read_text(dir / "first.log");
+  const auto size = fs::file_size(checkpoint);
+  const Result r = run({GRANHEAT_BINARY, "run", "--restart", checkpoint, "-o", checkpoint}, dir / "restart.log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("is the input file '" + checkpoint + "'"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::file_size(checkpoint), size);
+  EXPECT_EQ(read_checkpoint_header(checkpoint).output, out.string());
+  EXPECT_EQ(status_of(out), "interrupted");
+  // --overwrite means nothing to a restart (it continues its output).
+  const Result both = run({GRANHEAT_BINARY, "run", "--restart", checkpoint, "--overwrite"}, dir / "restart.log");
+  EXPECT_NE(both.code, 0) << both.output;
+  EXPECT_EQ(status_of(out), "interrupted");
+}
+
+// A batch --overwrite reruns its runs (the runs get --overwrite).
+TEST(NoSilentOverwrite, BatchOverwriteRerunsExistingOutputs) {
+  const fs::path dir = scratch_dir("batch_overwrite");
+  const fs::path sweep_file = dir / "sweep.toml";
+  std::ofstream(sweep_file) << "base = \"" << kDefaultConfig << R"("
+output_dir = "out"
+[set]
+"grains.count" = 120
+"loading.strain" = 0.2
+"output.every_strain" = 0.01
+"output.snapshot_every_strain" = 0.1
+"preparation.relax_time" = 50.0
+[sweep]
+"material.friction" = [0.3]
+)";
+  const Result first = run({GRANHEAT_BINARY, "batch", sweep_file.string()}, dir / "first.log");
+  ASSERT_EQ(first.code, 0) << first.output;
+  const fs::path out = load_sweep(sweep_file.string()).runs.at(0).config.output.file;
+  const auto mtime = fs::last_write_time(out);
+  const Result again = run({GRANHEAT_BINARY, "batch", sweep_file.string()}, dir / "again.log");
+  EXPECT_EQ(again.code, 2) << again.output;
+  EXPECT_NE(again.output.find("--overwrite"), std::string::npos) << again.output;
+  EXPECT_EQ(fs::last_write_time(out), mtime);
+  const Result overwritten = run({GRANHEAT_BINARY, "batch", sweep_file.string(), "--overwrite"}, dir / "over.log");
+  EXPECT_EQ(overwritten.code, 0) << overwritten.output;
+  EXPECT_NE(overwritten.output.find("1 complete"), std::string::npos) << overwritten.output;
+  expect_complete_output(out);
+}
+
 // Another program's writer (h5py, an older granheat) holds HDF5's own lock:
 // creating the file over it is refused before anything is truncated.
 TEST(OutputOwnership, CreateRefusesAFileAnotherProcessHasOpenThroughHdf5) {

@@ -172,7 +172,8 @@ std::string run_status(const std::string& output) {
   }
 }
 
-BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable) {
+BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable,
+                          bool replace) {
   const SweepRun& run = sweep.runs.at(index);
   const std::string exe = executable.empty() ? self_executable() : executable;
   const std::string out = run.config.output.file;
@@ -184,6 +185,7 @@ BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_check
     t.args = {exe, "run", "--restart", checkpoint_path_for(out)};
   } else {
     t.args = {exe, "run", sweep.base, "-o", out};
+    if (replace) t.args.emplace_back("--overwrite");
     for (const auto& o : run.overrides) t.args.insert(t.args.end(), {"--set", o});
   }
   return t;
@@ -219,10 +221,12 @@ std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& option
       ++report.skipped;
       continue;
     }
-    if (status != "missing" && !options.resume && !options.overwrite) existing.push_back(out);
-    const bool restart =
-        options.resume && fs::exists(checkpoint_path_for(out)) && (status == "running" || status == "interrupted");
-    tasks.push_back(make_batch_task(sweep, r, restart, exe));
+    const bool has_checkpoint = fs::exists(checkpoint_path_for(out));
+    if ((status != "missing" || has_checkpoint) && !options.resume && !options.overwrite) existing.push_back(out);
+    const bool restart = options.resume && has_checkpoint && (status == "running" || status == "interrupted");
+    // A fresh run over what is left of an earlier one replaces it: the batch has
+    // decided so (--resume: it is not complete; --overwrite).
+    tasks.push_back(make_batch_task(sweep, r, restart, exe, options.resume || options.overwrite));
   }
   if (!busy.empty())
     throw IoError(busy.front() + (busy.size() > 1 ? " (and " + std::to_string(busy.size() - 1) + " more)" : "") +

@@ -28,6 +28,24 @@ std::string format(const char* fmt, auto... args) {
 
 long steps_for(double strain, double strain_per_step) { return std::max(1L, std::lround(strain / strain_per_step)); }
 
+bool same_file(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec)) return true;  // other spellings, symlinks, hard links
+  std::error_code ec_a, ec_b;
+  const fs::path ca = fs::weakly_canonical(a, ec_a), cb = fs::weakly_canonical(b, ec_b);
+  return !ec_a && !ec_b && ca == cb;
+}
+
+// The output may not be one of the files the run reads.
+void refuse_input_as_output(const std::string& output, const std::vector<std::string>& inputs) {
+  if (output.empty()) throw ConfigError("output.file", "is empty: name the output file (-o OUT.h5)");
+  for (const std::string& input : inputs)
+    if (!input.empty() && same_file(output, input))
+      throw IoError("output '" + output + "' is the input file '" + input +
+                    "': writing the output would destroy it (nothing was changed)");
+}
+
 // Takes the lock of `output` (and of its checkpoint) before either is
 // created, truncated or reopened: a second process on the same output fails
 // here, with nothing touched.
@@ -37,6 +55,30 @@ io::FileLock claim_output(const std::string& output, std::ostream& log) {
     log << "granheat: warning: the file system of '" << output
         << "' does not support file locks: another process writing it would not be detected\n";
   return lock;
+}
+
+// A fresh run, holding the output's lock: refuses an existing output or
+// checkpoint unless `overwrite`, which removes the stale checkpoint.
+void prepare_fresh_output(const std::string& output, bool overwrite) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(output, ec);
+  if (fs::exists(st) && fs::is_directory(fs::status(output, ec)))
+    throw IoError("output '" + output + "' is a directory");
+  const std::string checkpoint = checkpoint_path_for(output);
+  if (!overwrite) {
+    if (fs::exists(st))
+      throw IoError("output '" + output +
+                    "' exists already: pass --overwrite to replace it (and its checkpoint); nothing was changed");
+    if (fs::exists(fs::symlink_status(checkpoint, ec)))
+      throw IoError("the checkpoint '" + checkpoint + "' of an earlier run into '" + output +
+                    "' exists: continue it with --restart, or pass --overwrite to discard it; nothing was changed");
+    return;
+  }
+  for (const std::string& stale : {checkpoint, checkpoint + ".tmp"}) {
+    fs::remove(stale, ec);
+    if (ec) throw IoError("cannot remove the stale checkpoint '" + stale + "': " + ec.message());
+  }
 }
 
 }  // namespace
@@ -223,7 +265,7 @@ bool stop_requested() { return g_stop_signal != 0; }
 void request_stop(int signal) { g_stop_signal = signal; }
 void clear_stop_request() { g_stop_signal = 0; }
 
-RunSummary run_simulation(const Config& config, std::ostream& log) {
+RunSummary run_simulation(const Config& config, std::ostream& log, const RunOptions& options) {
   const auto wall_start = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
 
@@ -232,7 +274,9 @@ RunSummary run_simulation(const Config& config, std::ostream& log) {
 
   // Own and open the output first: a path another process writes, or an
   // unwritable one, fails before any work.
+  refuse_input_as_output(config.output.file, options.inputs);
   const io::FileLock lock = claim_output(config.output.file, log);
+  prepare_fresh_output(config.output.file, options.overwrite);
   OutputWriter out(config.output.file, config, derived);
   out.set_attribute("status", std::string("running"));
   out.flush();
@@ -272,6 +316,7 @@ RunSummary resume_simulation(const std::string& checkpoint, const std::string& o
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
   CheckpointHeader header = read_checkpoint_header(checkpoint);
   if (!output.empty()) header.output = output;
+  refuse_input_as_output(header.output, {checkpoint});
   const io::FileLock lock = claim_output(header.output, log);
   // Read again under the lock: the process that owned the output until now
   // may have written a later checkpoint before it released it.

@@ -61,8 +61,10 @@ struct BatchOutcome {
 };
 
 // The task of sweep run `index` (fresh, or --restart from its checkpoint),
-// run by `executable` (empty: this process's).
-BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable);
+// run by `executable` (empty: this process's); `replace`: a fresh run
+// replaces an existing output and checkpoint (granheat run --overwrite).
+BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable,
+                          bool replace = false);
 // The tasks of this shard, in sweep order; complete runs skipped with
 // --resume are counted in report.skipped. Throws IoError if another live
 // process owns a run's output (its lock is held), ConfigError if outputs

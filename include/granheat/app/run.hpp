@@ -8,6 +8,7 @@
 // SIGTERM, a checkpoint was written) or "failed: <reason>".
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include "granheat/scenario/config.hpp"
 
@@ -23,14 +24,27 @@ struct RunSummary {
   std::string checkpoint;  // last checkpoint written ("" if none)
 };
 
+struct RunOptions {
+  // Replace an existing output and remove its checkpoint (OUT.h5.ckpt.h5).
+  // Without it a fresh run refuses (IoError) an output or a checkpoint that
+  // exists: nothing is replaced silently.
+  bool overwrite = false;
+  // Files the run reads (the config file): the output may not be one of them
+  // (compared as files: other spellings, symlinks and hard links included).
+  std::vector<std::string> inputs;
+};
+
 // Runs `config` from scratch and writes its output to config.output.file.
-// Progress and the summary go to `log`.
-RunSummary run_simulation(const Config& config, std::ostream& log);
+// Progress and the summary go to `log`. The output's lock (OUT.h5.lock, see
+// io/file_lock.hpp) is taken before the output is looked at: an output
+// another process writes is an IoError, with nothing touched.
+RunSummary run_simulation(const Config& config, std::ostream& log, const RunOptions& options = {});
 
 // Continues the run stored in `checkpoint` into its output (or into `output`
-// when not empty: that file must hold the run's output up to the checkpoint).
-// Rows and snapshots written after the checkpoint are dropped first, so the
-// result equals an uninterrupted run.
+// when not empty: that file must hold the run's output up to the checkpoint,
+// and may not be the checkpoint itself). Rows and snapshots written after
+// the checkpoint are dropped first, so the result equals an uninterrupted
+// run. The output's lock is taken first, as for a fresh run.
 RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log);
 
 // Human-readable list of the derived parameters (for `granheat check`).
