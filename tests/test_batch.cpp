@@ -153,6 +153,29 @@ TEST(Sweep, BadSweepsNameTheProblem) {
   EXPECT_EQ(parse_shard("3/16"), std::make_pair(3, 16));
 }
 
+// Issue 30, defect 10: sscanf("%d") wrapped 4294967296/4294967297 to 0/1.
+TEST(Sweep, ShardNumbersAreCheckedForOverflowAndForm) {
+  for (const std::string bad : {"4294967296/4294967297", "2147483648/2147483649", "0/4294967297",
+                                "99999999999999999999/1", "-1/2", "+1/2", " 1/2", "1/2 ", "1/", "/2", "1/2/3",
+                                "0x1/2", "1.5/2", "1/2x", "", "/"}) {
+    SCOPED_TRACE(bad);
+    try {
+      parse_shard(bad);
+      ADD_FAILURE() << "accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key, "--shard");
+      EXPECT_NE(std::string(e.what()).find("'" + bad + "'"), std::string::npos) << e.what();
+    }
+  }
+  try {
+    parse_shard("4294967296/4294967297");
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(parse_shard("2147483646/2147483647"), std::make_pair(2147483646, 2147483647));
+  EXPECT_EQ(parse_shard("0/1"), std::make_pair(0, 1));
+}
+
 TEST(Batch, RunsResumesShardsAndReportsFailures) {
   const fs::path dir = scratch_dir("run");
   // A wrapper that fails one run the way a crashing run would, so the

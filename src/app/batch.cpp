@@ -23,6 +23,7 @@
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/core/parse.hpp"
 #include "granheat/io/file_lock.hpp"
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/measure/steady_state.hpp"
@@ -152,13 +153,17 @@ std::vector<Series> split_components(const std::string& name, const std::vector<
 }  // namespace
 
 std::pair<int, int> parse_shard(const std::string& text) {
-  int i = -1, n = -1;
-  char tail = 0;
-  if (std::sscanf(text.c_str(), "%d/%d%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n)
-    throw ConfigError("--shard",
-                      "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/"
-                      "$SLURM_ARRAY_TASK_COUNT), got '" +
-                          text + "'");
+  const std::string usage =
+      "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT), got '" + text + "'";
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos || text.find('/', slash + 1) != std::string::npos)
+    throw ConfigError("--shard", usage);
+  // Each part checked on its own: an overflowing i or n is an error, not a wrapped value.
+  constexpr int kMax = std::numeric_limits<int>::max();
+  const std::string_view all(text);
+  const int i = parse_integer<int>(all.substr(0, slash), 0, kMax, "--shard", " for i (" + usage + ")");
+  const int n = parse_integer<int>(all.substr(slash + 1), 1, kMax, "--shard", " for n (" + usage + ")");
+  if (i >= n) throw ConfigError("--shard", usage);
   return {i, n};
 }
 
