@@ -1,9 +1,11 @@
 // granheat command line: run (fresh or --restart), check.
-// Exit codes: 0 done, 1 batch with failed runs, 2 bad input or numerical failure, 3 unexpected error,
-// 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
+// Exit codes: 0 done, 1 batch with failed runs, 2 bad input (usage errors included) or numerical failure,
+// 3 unexpected error, 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
 #include <iostream>
+#include <thread>
 #include <tuple>
 
 #include "granheat/app/batch.hpp"
@@ -12,9 +14,29 @@
 #endif
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/core/parse.hpp"
 #include "granheat/scenario/config.hpp"
 
 namespace {
+
+// A command-line usage error (CLI11's ParseError, whose own exit codes are
+// 105-114) as one line and exit code 2, like every other bad input.
+int usage_error(const CLI::App& app, const CLI::ParseError& e) {
+  if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+  std::string what = e.what();
+  std::replace(what.begin(), what.end(), '\n', ' ');
+  while (!what.empty() && what.back() == ' ') what.pop_back();
+  std::cerr << "granheat: usage error: " << what << " (see granheat --help)\n";
+  return 2;
+}
+
+// numerics.threads beyond the machine's cores makes a run slower, not faster.
+void warn_about_threads(const granheat::Config& config) {
+  const unsigned cores = std::thread::hardware_concurrency();
+  if (cores > 0 && config.numerics.threads > static_cast<int>(cores))
+    std::cerr << "granheat: warning: numerics.threads = " << config.numerics.threads << " is more than the " << cores
+              << " cores of this machine: the run will be slower, not faster\n";
+}
 
 int granheat_main(int argc, char** argv) {
   CLI::App app{"granheat: thermal DEM of sheared granular materials"};
@@ -25,7 +47,7 @@ int granheat_main(int argc, char** argv) {
   std::vector<std::string> overrides;
   auto* run = app.add_subcommand("run", "run a simulation from a TOML config");
   auto* run_config = run->add_option("config", config_path, "config file (TOML)");
-  run->add_option("-o,--output", output, "output HDF5 file (overrides output.file)");
+  auto* run_output = run->add_option("-o,--output", output, "output HDF5 file (overrides output.file)");
   auto* run_set = run->add_option("--set", overrides, "override a config key: section.key=value (TOML value)");
   granheat::RunOptions run_options;
   auto* run_overwrite = run->add_flag("--overwrite", run_options.overwrite,
@@ -47,16 +69,26 @@ int granheat_main(int argc, char** argv) {
                                    "run a parameter sweep (one process per run), then summarise it; under "
                                    "`mpirun -np R` (GRANHEAT_MPI builds) the runs are spread over the R ranks");
   batch->add_option("sweep", sweep_path, "sweep file (TOML)")->required();
-  batch->add_option("-j,--jobs", batch_options.jobs, "runs at a time on this machine")->check(CLI::PositiveNumber);
+  std::string jobs = "1";
+  batch->add_option("-j,--jobs", jobs,
+                    "runs at a time on this machine (1 to " + std::to_string(granheat::kMaxJobs) + ")");
   batch->add_option("--shard", shard, "run only shard i of n (runs r with r mod n == i), e.g. for Slurm arrays");
-  batch->add_flag("--resume", batch_options.resume, "skip complete runs, continue the others from checkpoints");
-  batch->add_flag("--overwrite", batch_options.overwrite, "rerun runs whose outputs exist");
+  auto* resume =
+      batch->add_flag("--resume", batch_options.resume, "skip complete runs, continue the others from checkpoints");
+  batch->add_flag("--overwrite", batch_options.overwrite, "rerun runs whose outputs exist")->excludes(resume);
   batch->add_flag("--summary-only", summary_only, "only (re)write summary.csv / summary.h5 from the outputs");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return usage_error(app, e);
+  }
   try {
     if (*run && restart.empty() && config_path.empty())
       throw granheat::ConfigError("config", "run needs a CONFIG file or --restart CHECKPOINT");
+    if (*run && run_output->count() > 0 && output.empty())
+      throw granheat::ConfigError("-o", "is empty: name the output file (-o OUT.h5)");
+    if (*batch) batch_options.jobs = granheat::parse_integer<int>(jobs, 1, granheat::kMaxJobs, "--jobs");
     if (*run) granheat::install_stop_handlers();
     if (*batch) {
 #ifdef GRANHEAT_HAVE_MPI
@@ -83,6 +115,7 @@ int granheat_main(int argc, char** argv) {
     }
     granheat::Config config = granheat::load_config(config_path, overrides);
     if (!output.empty()) config.output.file = output;
+    warn_about_threads(config);
     if (*check) {
       std::cout << granheat::config_to_toml(config) << "\n# derived\n";
       std::cout << granheat::describe(config);

@@ -119,7 +119,7 @@ TEST(BadInputs, NegativeOrZeroSizes) {
       {"zero time step fraction", "numerics.time_step_fraction = 0\n", "numerics.time_step_fraction",
        "must be in (0, 0.5], got 0"},
       {"zero skin", "numerics.skin = 0\n", "numerics.skin", "must be in (0, 2], got 0"},
-      {"negative threads", "numerics.threads = -1\n", "numerics.threads", "must be >= 0, got -1"},
+      {"negative threads", "numerics.threads = -1\n", "numerics.threads", "must be in [0, 1024], got -1"},
       {"negative sort interval", "numerics.sort_every = -5\n", "numerics.sort_every", "must be >= 0, got -5"},
       {"zero thermal time scale", "thermal.time_scale = 0\n", "thermal.time_scale", "must be > 0, got 0"},
       {"zero absolute tolerance", "thermal.absolute_tolerance = 0\n", "thermal.absolute_tolerance",
@@ -159,6 +159,9 @@ TEST(BadInputs, HugeCountsAndMagnitudes) {
       {"largest 64-bit integer", "grains.count = 9223372036854775807\n", "grains.count", "got 9223372036854775807"},
       {"integer beyond 64 bits", "grains.count = 9223372036854775808\n", "syntax", "not representable in 64 bits"},
       {"too many sub-steps", "thermal.substeps = 1000001\n", "thermal.substeps", "must be in [0, 1000000]"},
+      // Issue 30: 1000 threads on 2 cores was accepted (and 100x slower).
+      {"threads beyond the stated maximum", "numerics.threads = 1025\n", "numerics.threads",
+       "must be in [0, 1024], got 1025"},
       {"solve interval beyond range", "thermal.solve_every = 10000000000\n", "thermal.solve_every",
        "must be in [1, 1000000000]"},
       // In range key by key, but the derived run is not.

@@ -155,9 +155,9 @@ TEST(Sweep, BadSweepsNameTheProblem) {
 
 // Issue 30, defect 10: sscanf("%d") wrapped 4294967296/4294967297 to 0/1.
 TEST(Sweep, ShardNumbersAreCheckedForOverflowAndForm) {
-  for (const std::string bad : {"4294967296/4294967297", "2147483648/2147483649", "0/4294967297",
-                                "99999999999999999999/1", "-1/2", "+1/2", " 1/2", "1/2 ", "1/", "/2", "1/2/3",
-                                "0x1/2", "1.5/2", "1/2x", "", "/"}) {
+  for (const std::string bad :
+       {"4294967296/4294967297", "2147483648/2147483649", "0/4294967297", "99999999999999999999/1", "-1/2", "+1/2",
+        " 1/2", "1/2 ", "1/", "/2", "1/2/3", "0x1/2", "1.5/2", "1/2x", "", "/"}) {
     SCOPED_TRACE(bad);
     try {
       parse_shard(bad);

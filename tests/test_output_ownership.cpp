@@ -188,11 +188,10 @@ output_dir = "out"
 }
 
 // A run of about a second.
-const std::vector<std::string> kQuickRun = {"--set", "grains.count=120",
-                                            "--set", "loading.strain=0.2",
-                                            "--set", "output.every_strain=0.01",
-                                            "--set", "output.snapshot_every_strain=0.1",
-                                            "--set", "preparation.relax_time=50"};
+const std::vector<std::string> kQuickRun = {
+    "--set", "grains.count=120",         "--set", "loading.strain=0.2",
+    "--set", "output.every_strain=0.01", "--set", "output.snapshot_every_strain=0.1",
+    "--set", "preparation.relax_time=50"};
 
 std::vector<std::string> quick_args(const std::string& config, const std::vector<std::string>& extra) {
   std::vector<std::string> a = {GRANHEAT_BINARY, "run", config};
@@ -228,12 +227,21 @@ TEST(NoSilentOverwrite, ExistingOutputsInputsAndCheckpointsAreRefused) {
       {"a finished output", quick_args(kDefaultConfig, {"-o", out.string()}), "exists already", out.string(), {}},
       {"a text file", quick_args(kDefaultConfig, {"-o", text.string()}), "--overwrite", text.string(), {}},
       {"-o the config", quick_args(config.string(), {"-o", config.string()}), "is the input file", config.string(), {}},
-      {"-o the config, --overwrite", quick_args(config.string(), {"-o", config.string(), "--overwrite"}),
-       "is the input file", config.string(), {}},
-      {"-o the config spelt otherwise", quick_args(config.string(), {"-o", (dir / "sub" / ".." / "c.toml").string()}),
-       "is the input file", "c.toml", {}},
-      {"-o a symlink to the config", quick_args(config.string(), {"-o", (dir / "link.toml").string(), "--overwrite"}),
-       "is the input file", "link.toml", {}},
+      {"-o the config, --overwrite",
+       quick_args(config.string(), {"-o", config.string(), "--overwrite"}),
+       "is the input file",
+       config.string(),
+       {}},
+      {"-o the config spelt otherwise",
+       quick_args(config.string(), {"-o", (dir / "sub" / ".." / "c.toml").string()}),
+       "is the input file",
+       "c.toml",
+       {}},
+      {"-o a symlink to the config",
+       quick_args(config.string(), {"-o", (dir / "link.toml").string(), "--overwrite"}),
+       "is the input file",
+       "link.toml",
+       {}},
       {"output.file naming the config", quick_args("c.toml", {"--set", "output.file=\"./c.toml\""}),
        "is the input file", "c.toml", dir},
   };
@@ -289,7 +297,7 @@ TEST(NoSilentOverwrite, RestartRefusesTheCheckpointAsItsOutput) {
   EXPECT_EQ(status_of(out), "interrupted");
   // --overwrite means nothing to a restart (it continues its output).
   const Result both = run({GRANHEAT_BINARY, "run", "--restart", checkpoint, "--overwrite"}, dir / "restart.log");
-  EXPECT_NE(both.code, 0) << both.output;
+  EXPECT_EQ(both.code, 2) << both.output;
   EXPECT_EQ(status_of(out), "interrupted");
 }
 

@@ -65,8 +65,7 @@ pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log)
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   int report[2];  // the child's errno if it cannot exec (closed on exec)
-  if (::pipe2(report, O_CLOEXEC) != 0)
-    throw IoError("cannot start '" + args[0] + "': " + std::strerror(errno));
+  if (::pipe2(report, O_CLOEXEC) != 0) throw IoError("cannot start '" + args[0] + "': " + std::strerror(errno));
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
@@ -156,8 +155,7 @@ std::pair<int, int> parse_shard(const std::string& text) {
   const std::string usage =
       "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT), got '" + text + "'";
   const std::size_t slash = text.find('/');
-  if (slash == std::string::npos || text.find('/', slash + 1) != std::string::npos)
-    throw ConfigError("--shard", usage);
+  if (slash == std::string::npos || text.find('/', slash + 1) != std::string::npos) throw ConfigError("--shard", usage);
   // Each part checked on its own: an overflowing i or n is an error, not a wrapped value.
   constexpr int kMax = std::numeric_limits<int>::max();
   const std::string_view all(text);

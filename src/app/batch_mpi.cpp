@@ -207,8 +207,8 @@ void work(const Sweep& sweep, const BatchOptions& options) {
     Result r;
     r.index = static_cast<std::size_t>(msg[0]);
     try {
-      const BatchTask task = make_batch_task(sweep, r.index, msg[1] != 0, options.executable,
-                                             options.resume || options.overwrite);
+      const BatchTask task =
+          make_batch_task(sweep, r.index, msg[1] != 0, options.executable, options.resume || options.overwrite);
       r.outcome = execute_batch_task(task, [] {
         int flag = 0;
         MPI_Iprobe(0, kStop, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE);

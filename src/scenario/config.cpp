@@ -331,7 +331,7 @@ const std::vector<Field>& schema() {
 
       real(GH_FIELD(numerics, time_step_fraction), open_closed(0, 0.5)),
       real(GH_FIELD(numerics, skin), open_closed(0, 2)),
-      integer(GH_FIELD(numerics, threads), non_negative),
+      integer(GH_FIELD(numerics, threads), closed(0, kMaxThreads)),
       integer(GH_FIELD(numerics, sort_every), non_negative),
 
       boolean(GH_FIELD(thermal, enabled)),

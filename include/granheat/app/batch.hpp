@@ -20,6 +20,9 @@
 
 namespace granheat {
 
+// The most runs at a time (--jobs) one batch starts on one machine.
+inline constexpr int kMaxJobs = 1024;
+
 struct BatchOptions {
   int jobs = 1;
   int shard_index = 0, shard_count = 1;

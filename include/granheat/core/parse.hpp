@@ -22,8 +22,8 @@ T parse_integer(std::string_view text, T min, T max, const std::string& what, co
   const char* last = text.data() + text.size();
   const auto [ptr, ec] = std::from_chars(first, last, value);
   if (ec == std::errc::result_out_of_range || (ec == std::errc{} && ptr == last && (value < min || value > max)))
-    throw ConfigError(what, "'" + std::string(text) + "' is out of range: expected an integer from " +
-                                std::to_string(min) + " to " + std::to_string(max) + context);
+    throw ConfigError(what, "'" + std::string(text) + "' is out of range: must be between " + std::to_string(min) +
+                                " and " + std::to_string(max) + context);
   if (ec != std::errc{} || ptr != last || text.empty())
     throw ConfigError(what, "expected an integer, got '" + std::string(text) + "'" + context);
   return value;

@@ -59,10 +59,13 @@ struct PreparationConfig {
   double relax_time = 200.0;         // relaxation at the target stress, contact times
 };
 
+// The most contact-pass threads a config may ask for (numerics.threads).
+inline constexpr int kMaxThreads = 1024;
+
 struct NumericsConfig {
   double time_step_fraction = 0.05;  // dt = fraction * Hertz contact time at sigma_yy
   double skin = 0.3;                 // Verlet skin, in mean diameters
-  int threads = 1;                   // contact-pass threads; 0: OpenMP default (OMP_NUM_THREADS or all cores)
+  int threads = 1;                   // contact-pass threads, at most kMaxThreads; 0: OpenMP default (OMP_NUM_THREADS)
   std::int64_t sort_every = 1000;    // steps between spatial re-sorts of the grains in memory (0: never)
 };
 
