@@ -194,6 +194,16 @@ BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_check
   return t;
 }
 
+namespace {
+
+std::string run_in_use(const std::string& name, const std::string& output, const std::string& lock) {
+  const std::string pid = io::FileLock::owner(lock);
+  return "run " + name + ": output '" + output + "' is in use by another process (" +
+         (pid.empty() ? "" : "pid " + pid + " ") + "holds the lock '" + lock + "')";
+}
+
+}  // namespace
+
 io::FileLock lock_batch_output(const Sweep& sweep) {
   std::error_code ec;
   fs::create_directories(sweep.output_dir, ec);
@@ -214,9 +224,7 @@ std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& option
     // A run another live process owns (a run started by hand, or one a
     // killed batch left behind) is never restarted or overwritten.
     if (const std::string lock = io::output_lock_path(out); io::FileLock::held_elsewhere(lock)) {
-      const std::string pid = io::FileLock::owner(lock);
-      busy.push_back("run " + sweep.runs[r].name + ": output '" + out + "' is in use by another process (" +
-                     (pid.empty() ? "" : "pid " + pid + " ") + "holds the lock '" + lock + "')");
+      busy.push_back(run_in_use(sweep.runs[r].name, out, lock));
       continue;
     }
     const std::string status = run_status(out);

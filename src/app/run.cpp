@@ -37,13 +37,16 @@ bool same_file(const std::string& a, const std::string& b) {
   return !ec_a && !ec_b && ca == cb;
 }
 
+[[noreturn]] void throw_output_is_input(const std::string& output, const std::string& input) {
+  throw IoError("output '" + output + "' is the input file '" + input +
+                "': writing the output would destroy it (nothing was changed)");
+}
+
 // The output may not be one of the files the run reads.
 void refuse_input_as_output(const std::string& output, const std::vector<std::string>& inputs) {
   if (output.empty()) throw ConfigError("output.file", "is empty: name the output file (-o OUT.h5)");
   for (const std::string& input : inputs)
-    if (!input.empty() && same_file(output, input))
-      throw IoError("output '" + output + "' is the input file '" + input +
-                    "': writing the output would destroy it (nothing was changed)");
+    if (!input.empty() && same_file(output, input)) throw_output_is_input(output, input);
 }
 
 // Takes the lock of `output` (and of its checkpoint) before either is

@@ -52,6 +52,16 @@ bool same_inode(int fd, const std::string& path) {
 
 bool locking_unsupported(int err) { return err == ENOLCK || err == ENOSYS || err == EOPNOTSUPP; }
 
+[[noreturn]] void throw_lock_error(const std::string& lock_path, const std::string& what, const char* action, int err) {
+  throw IoError(std::string(action) + " '" + lock_path + "' of " + what + ": " + std::strerror(err));
+}
+
+[[noreturn]] void throw_in_use(const std::string& lock_path, const std::string& what) {
+  const std::string pid = FileLock::owner(lock_path);
+  throw IoError(what + " is in use by another process (" + (pid.empty() ? "" : "pid " + pid + " ") +
+                "holds the lock '" + lock_path + "'); nothing was changed");
+}
+
 }  // namespace
 
 FileLock::State::~State() {
@@ -79,20 +89,13 @@ FileLock FileLock::acquire(const std::string& lock_path, const std::string& what
     if (std::shared_ptr<State> held = it->second.lock()) return FileLock(held);
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-    if (fd < 0) {
-      const int err = errno;
-      throw IoError("cannot create the lock file '" + lock_path + "' of " + what + ": " + std::strerror(err));
-    }
+    if (fd < 0) throw_lock_error(lock_path, what, "cannot create the lock file", errno);
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
       const int err = errno;
       ::close(fd);
       if (locking_unsupported(err)) return FileLock();
-      if (err == EWOULDBLOCK) {
-        const std::string pid = owner(lock_path);
-        throw IoError(what + " is in use by another process (" + (pid.empty() ? "" : "pid " + pid + " ") +
-                      "holds the lock '" + lock_path + "'); nothing was changed");
-      }
-      throw IoError("cannot lock '" + lock_path + "' for " + what + ": " + std::strerror(err));
+      if (err == EWOULDBLOCK) throw_in_use(lock_path, what);
+      throw_lock_error(lock_path, what, "cannot lock", err);
     }
     if (!same_inode(fd, lock_path)) {  // the previous owner removed it between our open and flock
       ::close(fd);
@@ -106,7 +109,7 @@ FileLock FileLock::acquire(const std::string& lock_path, const std::string& what
     registry()[key] = state;
     return FileLock(state);
   }
-  throw IoError("cannot lock '" + lock_path + "' for " + what + ": the lock file keeps being replaced");
+  throw IoError("cannot lock '" + lock_path + "' of " + what + ": the lock file keeps being replaced");
 }
 
 bool FileLock::held_elsewhere(const std::string& lock_path) {
