@@ -207,7 +207,8 @@ void work(const Sweep& sweep, const BatchOptions& options) {
     Result r;
     r.index = static_cast<std::size_t>(msg[0]);
     try {
-      const BatchTask task = make_batch_task(sweep, r.index, msg[1] != 0, options.executable);
+      const BatchTask task =
+          make_batch_task(sweep, r.index, msg[1] != 0, options.executable, options.resume || options.overwrite);
       r.outcome = execute_batch_task(task, [] {
         int flag = 0;
         MPI_Iprobe(0, kStop, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE);
@@ -268,8 +269,9 @@ int MpiBatch::batch_main(const std::string& sweep_path, const std::string& shard
   install_stop_handlers();
   BatchReport report;
   std::vector<BatchTask> tasks;
+  io::FileLock lock;  // rank 0: one batch at a time on the sweep's outputs, to the summary
   if (const int code = agree(rank_, rank_ == 0, log, [&] {
-        std::filesystem::create_directories(sweep.output_dir);
+        lock = lock_batch_output(sweep);
         tasks = plan_batch(sweep, options, report);
       }))
     return code;
