@@ -117,28 +117,101 @@ volatile std::sig_atomic_t g_stop_signal = 0;
 
 extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
 
+// The run's clock in steps: a shear run counts strain, a static one
+// (loading.shear_rate = 0, loading.duration) time.
+struct RunSchedule {
+  bool sheared = false;
+  long total_steps = 0, row_every = 1, snap_every = 0, checkpoint_every = 0;
+
+  RunSchedule(const Config& config, const DerivedParameters& derived, double time_step) {
+    sheared = derived.shear_rate > 0;
+    const double per_step = sheared ? derived.shear_rate * time_step : time_step;
+    const double length = sheared ? config.loading.strain : config.loading.duration;
+    const OutputConfig& o = config.output;
+    const double row_interval = sheared ? o.every_strain : (o.every_time > 0 ? o.every_time : length / 100);
+    const double snap_interval = sheared ? o.snapshot_every_strain : o.snapshot_every_time;
+    const double checkpoint_interval =
+        o.checkpoint_every_strain <= 0 ? 0.0 : (sheared ? o.checkpoint_every_strain : length / 10);
+    total_steps = length > 0 ? steps_for(length, per_step) : 0;
+    row_every = row_interval > 0 ? steps_for(row_interval, per_step) : total_steps + 1;
+    snap_every = snap_interval > 0 ? steps_for(snap_interval, per_step) : 0;
+    checkpoint_every = checkpoint_interval > 0 ? steps_for(checkpoint_interval, per_step) : 0;
+  }
+  [[nodiscard]] bool row(long s) const { return s % row_every == 0 || s == total_steps; }
+  [[nodiscard]] bool snapshot(long s) const { return snap_every > 0 && (s % snap_every == 0 || s == total_steps); }
+  [[nodiscard]] bool checkpoint(long s) const {
+    return checkpoint_every > 0 && s % checkpoint_every == 0 && s < total_steps;
+  }
+};
+
+// The progress line of a measured step (rate: steps per second).
+std::string progress_line(const Measurement& m, bool sheared, bool tty, double target, double rate) {
+  std::string heat;
+  if (m.thermal.tensor)
+    heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
+  else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
+    heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
+  return format("%s%s %8.4g  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s", tty ? "\r" : "",
+                sheared ? "strain" : "time", sheared ? m.strain : m.time, m.sigma(1, 1) / target, m.coordination,
+                m.solid_fraction, m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n");
+}
+
+// The thermal integrator's counts and the phase timers, for the log.
+void log_statistics(Simulation& sim, std::ostream& log) {
+  if (ThermalIntegrator* thermal = sim.thermal_integrator()) {
+    const ThermalStats& st = thermal->stats();
+    log << format("thermal (%s): %ld calls, %ld steps, %ld rhs evaluations, %ld jacobians", thermal->name().c_str(),
+                  st.calls, st.steps, st.rhs_evaluations, st.jacobian_evaluations);
+    if (st.max_substeps > 0)
+      log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps, st.min_stable_step);
+    if (st.fused_steps > 0) log << format(", %ld calls fused with the contact pass", st.fused_steps);
+    if (st.linear_setups > 0) log << format(", %ld linear-solver setups", st.linear_setups);
+    if (st.jacobian_products > 0) log << format(", %ld Jacobian-vector products", st.jacobian_products);
+    log << "\n";
+  }
+  const double total = sim.timers().total();
+  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
+    const double sec = sim.timers().seconds(static_cast<Phase>(p));
+    if (sec > 0)
+      log << format("  %-15s %8.2f s  %5.1f%%\n", std::string(kPhaseNames[p]).c_str(), sec, 100.0 * sec / total);
+  }
+}
+
+// The end of the shear loop: the run's timing and status attributes (the
+// checkpoint removed once the run is complete) and its log lines.
+void finish_shear(Simulation& sim, OutputWriter& out, RunSummary& summary, const RunProgress& progress,
+                  long total_steps, const std::string& checkpoint, double shear_wall, std::ostream& log) {
+  const double grain_steps = static_cast<double>(summary.shear_steps) * static_cast<double>(sim.particles().size());
+  summary.microseconds_per_grain_step = grain_steps > 0 ? 1e6 * shear_wall / grain_steps : 0.0;
+  out.set_attribute("wall_seconds", summary.wall_seconds);
+  out.set_attribute("microseconds_per_grain_step", summary.microseconds_per_grain_step);
+  if (summary.interrupted) {
+    out.set_attribute("status", std::string("interrupted"));
+    log << format("stopped by signal %d at shear step %ld of %ld; checkpoint %s\n", summary.stop_signal,
+                  progress.shear_step, total_steps, checkpoint.c_str());
+  } else {
+    out.set_attribute("status", std::string("complete"));
+    std::error_code ec;
+    std::filesystem::remove(checkpoint, ec);  // the run is complete: its checkpoint is not needed
+    summary.checkpoint.clear();
+  }
+  out.flush();
+  log << format("done: %ld shear steps, %ld rows, %ld snapshots, %ld list builds, wall %.1f s (shear %.1f s)\n",
+                summary.shear_steps, summary.rows, summary.snapshots, sim.neighbors().builds(), summary.wall_seconds,
+                shear_wall);
+  log << format("performance: %.3f us per grain-step, %.3g grain-steps/s\n", summary.microseconds_per_grain_step,
+                shear_wall > 0 ? grain_steps / shear_wall : 0.0);
+  log_statistics(sim, log);
+}
+
 // Shear-phase driver shared by fresh and resumed runs.
 RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const std::string& output_path,
                  std::ostream& log, const std::function<double()>& wall) {
   const Config& config = sim.config();
-  const DerivedParameters& derived = sim.derived();
+  const RunSchedule schedule(config, sim.derived(), sim.time_step());
+  const long total_steps = schedule.total_steps;
   const bool tty = isatty(STDERR_FILENO) != 0;
-  // The run's clock: strain for a shear run, time for a static one
-  // (loading.shear_rate = 0, loading.duration).
-  const bool sheared = derived.shear_rate > 0;
-  const double per_step = sheared ? derived.shear_rate * sim.time_step() : sim.time_step();
-  const double length = sheared ? config.loading.strain : config.loading.duration;
-  const OutputConfig& o = config.output;
-  const double row_interval = sheared ? o.every_strain : (o.every_time > 0 ? o.every_time : length / 100);
-  const double snap_interval = sheared ? o.snapshot_every_strain : o.snapshot_every_time;
-  const double checkpoint_interval =
-      o.checkpoint_every_strain <= 0 ? 0.0 : (sheared ? o.checkpoint_every_strain : length / 10);
-  const long total_steps = length > 0 ? steps_for(length, per_step) : 0;
-  const long row_every = row_interval > 0 ? steps_for(row_interval, per_step) : total_steps + 1;
-  const long snap_every = snap_interval > 0 ? steps_for(snap_interval, per_step) : 0;
-  const long checkpoint_every = checkpoint_interval > 0 ? steps_for(checkpoint_interval, per_step) : 0;
   const std::string checkpoint = checkpoint_path_for(output_path);
-  const double target = derived.normal_stress;
 
   RunSummary summary;
   const long first_step = progress.shear_step + 1;
@@ -147,8 +220,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   double last_progress = shear_start;
   long next_report_decile = 1 + 10 * progress.shear_step / std::max(1L, total_steps);
   for (long s = first_step; s <= total_steps; ++s) {
-    const bool row = s % row_every == 0 || s == total_steps;
-    const bool snap = snap_every > 0 && (s % snap_every == 0 || s == total_steps);
+    const bool row = schedule.row(s), snap = schedule.snapshot(s);
     if (!row && !snap) {
       sim.step();
     } else {
@@ -169,21 +241,13 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
           s == total_steps) {
         while (s * 10 >= next_report_decile * total_steps) ++next_report_decile;
         const double rate = static_cast<double>(s - first_step + 1) / std::max(1e-9, now - shear_start);
-        std::string heat;
-        if (m.thermal.tensor)
-          heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
-        else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
-          heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
-        log << format("%s%s %8.4g  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s",
-                      tty ? "\r" : "", sheared ? "strain" : "time", sheared ? m.strain : m.time, m.sigma(1, 1) / target,
-                      m.coordination, m.solid_fraction, m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n")
-            << std::flush;
+        log << progress_line(m, schedule.sheared, tty, sim.derived().normal_stress, rate) << std::flush;
         last_progress = now;
       }
     }
     progress.shear_step = s;
     const bool stop = g_stop_signal != 0 && s < total_steps;
-    if ((checkpoint_every > 0 && s % checkpoint_every == 0 && s < total_steps) || stop) {
+    if (schedule.checkpoint(s) || stop) {
       out.flush();
       progress.wall_seconds = earlier_wall + wall();
       write_checkpoint(checkpoint, sim, output_path, progress);
@@ -202,44 +266,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   summary.rows = progress.rows;
   summary.snapshots = progress.snapshots;
   summary.wall_seconds = earlier_wall + wall();
-  const double grain_steps = static_cast<double>(summary.shear_steps) * static_cast<double>(sim.particles().size());
-  summary.microseconds_per_grain_step = grain_steps > 0 ? 1e6 * shear_wall / grain_steps : 0.0;
-  out.set_attribute("wall_seconds", summary.wall_seconds);
-  out.set_attribute("microseconds_per_grain_step", summary.microseconds_per_grain_step);
-  if (summary.interrupted) {
-    out.set_attribute("status", std::string("interrupted"));
-    log << format("stopped by signal %d at shear step %ld of %ld; checkpoint %s\n", summary.stop_signal,
-                  progress.shear_step, total_steps, checkpoint.c_str());
-  } else {
-    out.set_attribute("status", std::string("complete"));
-    std::error_code ec;
-    std::filesystem::remove(checkpoint, ec);  // the run is complete: its checkpoint is not needed
-    summary.checkpoint.clear();
-  }
-  out.flush();
-
-  log << format("done: %ld shear steps, %ld rows, %ld snapshots, %ld list builds, wall %.1f s (shear %.1f s)\n",
-                summary.shear_steps, summary.rows, summary.snapshots, sim.neighbors().builds(), summary.wall_seconds,
-                shear_wall);
-  log << format("performance: %.3f us per grain-step, %.3g grain-steps/s\n", summary.microseconds_per_grain_step,
-                shear_wall > 0 ? grain_steps / shear_wall : 0.0);
-  if (ThermalIntegrator* thermal = sim.thermal_integrator()) {
-    const ThermalStats& st = thermal->stats();
-    log << format("thermal (%s): %ld calls, %ld steps, %ld rhs evaluations, %ld jacobians", thermal->name().c_str(),
-                  st.calls, st.steps, st.rhs_evaluations, st.jacobian_evaluations);
-    if (st.max_substeps > 0)
-      log << format(", up to %ld sub-steps per call, smallest stable step %.3g", st.max_substeps, st.min_stable_step);
-    if (st.fused_steps > 0) log << format(", %ld calls fused with the contact pass", st.fused_steps);
-    if (st.linear_setups > 0) log << format(", %ld linear-solver setups", st.linear_setups);
-    if (st.jacobian_products > 0) log << format(", %ld Jacobian-vector products", st.jacobian_products);
-    log << "\n";
-  }
-  const double total = sim.timers().total();
-  for (int p = 0; p < static_cast<int>(Phase::Count); ++p) {
-    const double sec = sim.timers().seconds(static_cast<Phase>(p));
-    if (sec > 0)
-      log << format("  %-15s %8.2f s  %5.1f%%\n", std::string(kPhaseNames[p]).c_str(), sec, 100.0 * sec / total);
-  }
+  finish_shear(sim, out, summary, progress, total_steps, checkpoint, shear_wall, log);
   return summary;
 }
 
