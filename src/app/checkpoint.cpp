@@ -204,6 +204,7 @@ void write_checkpoint(const std::string& checkpoint, const Simulation& sim, cons
   const std::string tmp = checkpoint + ".tmp";
   // The output's lock covers its checkpoint (a run holds it already: this
   // shares it; another process's run on the same output makes this fail).
+  // cppcheck-suppress unreadVariable ; held until the checkpoint is in place (RAII)
   const io::FileLock lock = io::FileLock::acquire(io::output_lock_path(output), "output '" + output + "'");
   {
     io::Hdf5File f = io::Hdf5File::create(tmp);

@@ -86,7 +86,7 @@ FileLock FileLock::acquire(const std::string& lock_path, const std::string& what
   const std::string key = key_of(lock_path);
   const std::lock_guard<std::mutex> guard(registry_mutex());
   if (const auto it = registry().find(key); it != registry().end())
-    if (std::shared_ptr<State> held = it->second.lock()) return FileLock(held);
+    if (std::shared_ptr<State> existing = it->second.lock()) return FileLock(existing);
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
     if (fd < 0) throw_lock_error(lock_path, what, "cannot create the lock file", errno);

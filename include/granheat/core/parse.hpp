@@ -18,8 +18,9 @@ namespace granheat {
 template <std::integral T>
 T parse_integer(std::string_view text, T min, T max, const std::string& what, const std::string& context = "") {
   T value{};
-  const char* first = text.data();
-  const char* last = text.data() + text.size();
+  const std::string digits(text);  // (a copy: cppcheck cannot follow a view's lifetime through a caller's try)
+  const char* first = digits.data();
+  const char* last = digits.data() + digits.size();
   const auto [ptr, ec] = std::from_chars(first, last, value);
   if (ec == std::errc::result_out_of_range || (ec == std::errc{} && ptr == last && (value < min || value > max)))
     throw ConfigError(what, "'" + std::string(text) + "' is out of range: must be between " + std::to_string(min) +
