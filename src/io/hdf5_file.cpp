@@ -351,18 +351,30 @@ std::size_t checked_size(hid_t file, hid_t dset, hid_t type, const std::vector<h
   return static_cast<std::size_t>(n);
 }
 
-template <class T>
-std::vector<T> read_all(hid_t file, const std::string& file_path, const std::string& path, H5T_class_t expected,
-                        hid_t mem_type, std::vector<std::uint64_t>* shape) {
-  const std::string where = "dataset " + in_file(path, file_path);
+// A dataset, its stored type (of class `expected`, else an IoError naming
+// `where`) and its dataspace.
+struct CheckedDataset {
+  Handle dset, type, space;
+};
+CheckedDataset open_checked(hid_t file, const std::string& file_path, const std::string& path, H5T_class_t expected,
+                            const std::string& where) {
   Handle dset = open_dataset(file, file_path, path);
   Handle type(H5Dget_type(dset.get()), H5Tclose);
   if (!type.valid()) fail("cannot read the type of " + where);
   require_class(type.get(), expected, where);
   Handle space(H5Dget_space(dset.get()), H5Sclose);
   if (!space.valid()) fail("cannot read the shape of " + where);
-  const std::vector<hsize_t> dims = extents(space.get(), where);
-  const std::size_t n = checked_size<T>(file, dset.get(), type.get(), dims, where);
+  return {std::move(dset), std::move(type), std::move(space)};
+}
+
+template <class T>
+std::vector<T> read_all(hid_t file, const std::string& file_path, const std::string& path, H5T_class_t expected,
+                        hid_t mem_type, std::vector<std::uint64_t>* shape) {
+  const std::string where = "dataset " + in_file(path, file_path);
+  const CheckedDataset d = open_checked(file, file_path, path, expected, where);
+  const Handle& dset = d.dset;
+  const std::vector<hsize_t> dims = extents(d.space.get(), where);
+  const std::size_t n = checked_size<T>(file, dset.get(), d.type.get(), dims, where);
   std::vector<T> out(n);
   // HDF5 converts from the stored type (e.g. float32, int32) to T.
   if (n > 0 && H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
@@ -636,13 +648,10 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
     if (!created.valid()) fail("cannot create " + where);
   }
 
-  Handle dset = open_dataset(file_, path_, path);
-  Handle type(H5Dget_type(dset.get()), H5Tclose);
-  if (!type.valid()) fail("cannot read the type of " + where);
-  require_class(type.get(), H5T_FLOAT, where);
+  const CheckedDataset d = open_checked(file_, path_, path, H5T_FLOAT, where);
+  const Handle& dset = d.dset;
   {
-    Handle space(H5Dget_space(dset.get()), H5Sclose);
-    if (!space.valid()) fail("cannot read the shape of " + where);
+    const Handle& space = d.space;
     const std::vector<hsize_t> stored = extents(space.get(), where);
     if (stored.size() != rank || !std::equal(row_dims.begin(), row_dims.end(), stored.begin() + 1))
       throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) +
