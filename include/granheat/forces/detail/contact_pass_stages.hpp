@@ -17,9 +17,7 @@
 #include "granheat/forces/contact_laws.hpp"
 #include "granheat/state/particles.hpp"
 
-namespace granheat {
-
-namespace detail {
+namespace granheat::detail {
 
 // The pass runs over blocks of kContactBlock listed pairs in four stages,
 // each a short loop over the block's plain arrays (ContactBlock,
@@ -361,6 +359,4 @@ ContactPassTotals contact_range_for(const Particles& p, const LeesEdwardsCell& c
   return kRanges[entry](p, cell, table, model, kernels, dt, begin, end, out, heat, prefetch, observe);
 }
 
-}  // namespace detail
-
-}  // namespace granheat
+}  // namespace granheat::detail
