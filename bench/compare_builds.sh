@@ -8,11 +8,12 @@
 # Every variant at every thread count, R times each build (min reported), on
 # the peers' common 5000-grain packing (PEERS_SRC/common/packed.data), pinned
 # to the first T cores as bench/run.sh does. Prints one row per variant and
-# thread count: min us per grain-step of A and B and B / A; writes every run
+# thread count: min us per grain-step of A and B, B / A of the mins and of the
+# medians (two-thread reps scatter by several per cent); writes every run
 # to $OUT (default: a temporary file, named at the end).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-PEERS_SRC=${PEERS_SRC:-/work/shared/bench/peers}
+PEERS_SRC=${PEERS_SRC:-$ROOT/../shared/bench/peers}
 DATA=${DATA:-$PEERS_SRC/common/packed.data}
 REPS=5
 STEPS=3000
@@ -46,7 +47,7 @@ one() {  # build variant threads rep
   local line
   line=$(taskset -c "0-$(($3 - 1))" "$1/granheat_bench" -v "$2" -t "$3" -n "$STEPS" -w "$WARMUP" -d "$DATA" \
     2>/dev/null | grep '^BENCH ')
-  echo "$1,$2,$3,$4,$(grep -o 'us_per_grain_step=[^ ]*' <<<"$line" | cut -d= -f2)" >>"$OUT"
+  echo "$1,$2,$3,$4,$(grep -o ' us_per_grain_step=[^ ]*' <<<"$line" | cut -d= -f2)" >>"$OUT"
 }
 
 for t in $THREADS; do
@@ -58,18 +59,17 @@ for t in $THREADS; do
 done
 
 /usr/bin/python3 - "$OUT" "$A" "$B" <<'EOF'
-import csv, sys
+import csv, statistics, sys
 path, a, b = sys.argv[1:]
-best = {}
+runs = {}
 for row in csv.DictReader(open(path)):
-    key = (row["variant"], int(row["threads"]), row["build"])
-    us = float(row["us_per_grain_step"])
-    best[key] = min(best.get(key, us), us)
+    runs.setdefault((row["variant"], int(row["threads"]), row["build"]), []).append(float(row["us_per_grain_step"]))
 print(f"A = {a}\nB = {b}\n")
-print("| variant | threads | A us/grain-step | B us/grain-step | B / A |")
-print("|---|---|---|---|---|")
-for (v, t, build) in sorted(k for k in best if k[2] == a):
-    ua, ub = best[(v, t, a)], best.get((v, t, b), float("nan"))
-    print(f"| {v} | {t} | {ua:.4f} | {ub:.4f} | {ub / ua:.3f} |")
+print("| variant | threads | A min | B min | B / A (min) | B / A (median) |")
+print("|---|---|---|---|---|---|")
+for (v, t, build) in sorted(k for k in runs if k[2] == a):
+    ra, rb = runs[(v, t, a)], runs.get((v, t, b), [float("nan")])
+    median = statistics.median(rb) / statistics.median(ra)
+    print(f"| {v} | {t} | {min(ra):.4f} | {min(rb):.4f} | {min(rb) / min(ra):.3f} | {median:.3f} |")
 EOF
 echo "(every run: $OUT)"
