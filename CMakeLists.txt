@@ -349,6 +349,7 @@ option(GRANHEAT_BENCH "Build the benchmark executable granheat_bench" ON)
 if(GRANHEAT_BENCH)
   add_executable(granheat_bench ${PROJECT_SOURCE_DIR}/bench/granheat_bench.cpp)
   target_link_libraries(granheat_bench PRIVATE granheat_core CLI11::CLI11)
+  target_compile_definitions(granheat_bench PRIVATE GRANHEAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(granheat_bench PRIVATE ${GRANHEAT_WARNINGS})
   # granheat_host_probe: the core's speed right now (contention by other guests),
   # and with --sync what an OpenMP fork/join and a barrier cost.

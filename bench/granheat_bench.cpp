@@ -1,5 +1,5 @@
 // granheat_bench: granheat on the peers' common benchmark problem
-// (/work/shared/bench/peers/README.md, docs/bench.md), one variant per call.
+// (../shared/bench/peers/README.md beside the checkout, docs/bench.md), one variant per call.
 //
 // The problem: 5000 polydisperse Hertz-Coulomb spheres, d ~ U[0.9, 1.1] mm,
 // rho 2500 kg/m^3, E 1e8 Pa, nu 0.3, e 0.5, mu 0.4, dt 1e-6 s, Verlet skin
@@ -82,7 +82,8 @@ constexpr Real kSkin = 1.0e-4;         // m; granheat's numerics.skin is in mean
 constexpr Real kSigmaYY = 1.52e5;      // sigma_yy of the static packing (peers: 1.515-1.524e5 Pa)
 constexpr Real kConductivity = 1.0;    // LIGGGHTS deck
 constexpr Real kHeatCapacity = 800.0;  // LIGGGHTS deck
-constexpr const char* kDefaultData = "/work/shared/bench/peers/common/packed.data";
+// The peers' common packing, beside the checkout.
+constexpr const char* kDefaultData = GRANHEAT_SOURCE_DIR "/../shared/bench/peers/common/packed.data";
 
 struct Variant {
   const char* name;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # granheat vs the peer DEM codes (LAMMPS, LIGGGHTS) on the common problem of
-# /work/shared/bench/peers/README.md, side by side, in one command:
+# ../shared/bench/peers/README.md (beside the checkout), side by side, in one command:
 #
 #   bench/run.sh [--install-peers] [--quick] [--reps R] [--steps N] [options]
 #
@@ -22,7 +22,7 @@ set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD_DIR=${BUILD_DIR:-$ROOT/build-bench}
-PEERS_SRC=${PEERS_SRC:-/work/shared/bench/peers}
+PEERS_SRC=${PEERS_SRC:-$ROOT/../shared/bench/peers}
 PEERS_WORK=${PEERS_WORK:-${TMPDIR:-/tmp}/granheat_bench_peers}
 RESULTS=${RESULTS:-$ROOT/bench/results}
 PYTHON=/usr/bin/python3

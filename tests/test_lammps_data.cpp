@@ -24,7 +24,8 @@ using granheat::LammpsData;
 using granheat::Real;
 using granheat::Vec3;
 
-const char* const kPeersPacking = "/work/shared/bench/peers/common/packed.data";
+// The peers' common packing, beside the checkout (../shared/bench/peers).
+const char* const kPeersPacking = GRANHEAT_SOURCE_DIR "/../shared/bench/peers/common/packed.data";
 
 class LammpsDataTest : public ::testing::Test {
  public:
@@ -135,7 +136,7 @@ TEST_F(LammpsDataTest, ReadsPeersPacking) {
   EXPECT_DOUBLE_EQ(p.angular_velocity[g].z(), -0.0615427419644468);
 
   // The LIGGGHTS copy without the tilt line gives the same grains.
-  const std::string ortho = "/work/shared/bench/peers/common/packed_ortho.data";
+  const std::string ortho = std::string(GRANHEAT_SOURCE_DIR) + "/../shared/bench/peers/common/packed_ortho.data";
   if (fs::exists(ortho)) {
     const LammpsData o = granheat::read_lammps_data(ortho);
     EXPECT_FALSE(o.triclinic);

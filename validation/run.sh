@@ -20,7 +20,7 @@
 # Resumable: rerunning the same command skips complete runs and continues
 # interrupted ones from their checkpoints (granheat batch --resume).
 # Environment: GRANHEAT=/path/to/granheat to use a given binary instead of
-# building BUILD_DIR (default /work/main/build-val, i.e. <repo>/build-val).
+# building BUILD_DIR (default <repo>/build-val).
 #
 # Exit codes: 0 all good; 1 runs failed or (--quick) a gated claim failed;
 # 2 bad usage, build failure or report failure.
