@@ -1,0 +1,462 @@
+"""The controlled studies of validation/studies/ (issue 28): one summary.csv
+per study (steady means and standard errors of the quantities it is about,
+per run, with the swept parameters) and one figure.
+
+    cd validation && /usr/bin/python3 -m granheat_report.studies [STUDY ...]
+
+reads validation/studies/STUDY.toml and its output folder and writes
+validation/report/studies/STUDY.csv and STUDY.png. The CSVs are small and
+committed: the figures can be redrawn from them (--from-csv) without the
+outputs."""
+import argparse
+import csv
+import glob
+import math
+import os
+import sys
+import tomllib
+
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .figures import save  # noqa: E402
+from .runs import parse_sweep, read_run, run_outputs  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+STUDIES = os.path.join(HERE, "..", "studies")
+REPORT = os.path.join(HERE, "..", "report", "studies")
+
+# Steady-window quantities of every study (keys of runs.derived_series).
+QUANTITIES = ["Z", "Z_nonrattler", "nu", "rattler_fraction", "mu_eff", "syy", "st_xy_share", "st_yy_share",
+              "N1", "N2", "sigma_n1", "sigma_n2", "beta_sigma", "beta_sigma_n", "beta_k", "k1", "k2", "muZ", "kd1", "kd2", "ratio1",
+              "ratio2", "adv_mean"]
+
+
+def dotted(cfg, key):
+    node = cfg
+    for part in key.split("."):
+        node = node[part]
+    return node
+
+
+def run_config(path):
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        text = f.attrs["config"]
+    return tomllib.loads(text.decode() if isinstance(text, bytes) else text)
+
+
+def thermal_peclet(path, cfg, steady_from):
+    """Pe_th = gamma_dot <C_i> / <sum_j H_ij>: the grains' thermal relaxation
+    time (capacity over total contact conductance, H = 2 a ks) in units of the
+    shear time 1 / gamma_dot, averaged over the steady snapshots."""
+    import h5py
+
+    mat = cfg["material"]
+    c_p = float(mat.get("heat_capacity", 1.0)) * float(cfg["thermal"].get("time_scale", 1.0))
+    ks, rho = float(mat.get("conductivity", 1.0)), float(mat["density"])
+    values = []
+    with h5py.File(path, "r") as f:
+        rate = float(f.attrs["shear_rate"])
+        for s in f["snapshots"].values():
+            if float(s.attrs.get("strain", -1)) < steady_from - 1e-9 or "contacts" not in s:
+                continue
+            d = np.asarray(s["diameters"][()], dtype=float)
+            capacity = rho * math.pi / 6 * d**3 * c_p
+            a = np.asarray(s["contacts/contact_radius"][()], dtype=float)
+            conductance_per_grain = 2.0 * np.sum(2.0 * a * ks) / d.size  # each contact serves two grains
+            values.append(rate * capacity.mean() / conductance_per_grain)
+    return float(np.mean(values)) if values else math.nan
+
+
+def summarise(study):
+    """Rows of the study's summary (one per readable run)."""
+    sweep = parse_sweep(os.path.join(STUDIES, study + ".toml"))
+    keys = sorted(sweep["doc"].get("sweep", {}))
+    steady_from = sweep["steady_from"]
+    rows, log = [], []
+    for path in run_outputs(sweep["output_dir"]):
+        r = read_run(path, steady_from if steady_from is not None else 0.0, log, recount=False)
+        if r is None:
+            continue
+        cfg = run_config(path)
+        row = {"run": r["name"], "status": r["status"], "strain_reached": r["strain_reached"],
+               "steady_samples": r["steady_samples"], "N": r["N"], "I": r["I"], "kappa": r["kappa"], "mu": r["mu"]}
+        for k in keys:
+            row[k] = dotted(cfg, k)
+        for q in QUANTITIES:
+            st = r["st"].get(q)
+            row[q + "_mean"] = st["mean"] if st else math.nan
+            row[q + "_se"] = st["se"] if st else math.nan
+        for k, v in r.get("snap", {}).items():
+            if k.startswith("snap_") and isinstance(v, dict):
+                row[k + "_mean"], row[k + "_se"] = v["mean"], v["se"]
+        if cfg.get("thermal", {}).get("enabled", False):
+            row["pe_th"] = thermal_peclet(path, cfg, steady_from)
+        prof = r.get("snap", {}).get("profile")
+        if prof:
+            for k, v in prof.items():
+                if isinstance(v, (int, float)):
+                    row["profile_" + k] = v
+        rows.append(row)
+    for line in log:
+        print(f"{study}: {line}", file=sys.stderr)
+    return keys, rows
+
+
+def write_csv(path, rows):
+    cols = []
+    for r in rows:
+        cols += [c for c in r if c not in cols]
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: (f"{v:.10g}" if isinstance(v, float) else v) for c, v in r.items()})
+
+
+def read_csv(path):
+    def value(s):
+        if s in ("True", "true"):
+            return True
+        if s in ("False", "false"):
+            return False
+        try:
+            return float(s)
+        except ValueError:
+            return s
+
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def complete(rows):
+    return [r for r in rows if r["status"] == "complete"]
+
+
+def series(rows, x, q):
+    rows = sorted(rows, key=lambda r: r[x])
+    return (np.array([r[x] for r in rows], dtype=float), np.array([r[q + "_mean"] for r in rows], dtype=float),
+            np.array([r[q + "_se"] for r in rows], dtype=float))
+
+
+def panel(ax, rows, x, q, label, marker="o", scale=1.0):
+    xs, m, e = series(rows, x, q)
+    if xs.size:
+        ax.errorbar(xs, m * scale, yerr=2 * e * scale, marker=marker, ms=4, capsize=2, label=label)
+
+
+def letter(axs):
+    for k, ax in enumerate(np.ravel(axs)):
+        ax.text(0.02, 0.97, f"({chr(97 + k)})", transform=ax.transAxes, va="top", fontweight="bold")
+
+
+# --------------------------------------------------------------------------
+# the figures, one per study
+
+def onoff(v):
+    return "on" if v is True or v == 1.0 else "off"
+
+
+def fig_sigma_t_shares(rows, path):
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    combos = sorted({(r["material.rolling"], r["material.twisting"]) for r in rows}, reverse=True)
+    for (roll, twist), marker in zip(combos, "osD^"):
+        sel = [r for r in rows if r["material.rolling"] == roll and r["material.twisting"] == twist]
+        label = f"rolling {onoff(roll)}, twisting {onoff(twist)}"
+        panel(axs[0], sel, "material.friction", "st_xy_share", label, marker, 100)
+        panel(axs[1], sel, "material.friction", "st_yy_share", label, marker, 100)
+        panel(axs[2], sel, "material.friction", "mu_eff", label, marker)
+    axs[0].axhline(20, color="grey", ls=":", lw=1)
+    axs[1].axhline(3, color="grey", ls=":", lw=1)
+    axs[0].set_ylabel(r"$\sigma^t_{xy}/\sigma_{xy}$ (%)")
+    axs[1].set_ylabel(r"$\sigma^t_{yy}/\sigma_{yy}$ (%)")
+    axs[2].set_ylabel(r"$\mu_{eff} = \sigma_{xy}/\sigma_{yy}$")
+    for ax in axs:
+        ax.set_xlabel(r"friction $\mu$")
+    axs[0].legend(fontsize=8, loc="lower right")
+    letter(axs)
+    save(fig, path)
+
+
+def fig_rolling_limit(rows, path):
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    for mu, marker in zip(sorted({r["material.friction"] for r in rows}), "os"):
+        sel = [r for r in rows if r["material.friction"] == mu]
+        panel(axs[0], sel, "material.rolling_limit", "st_xy_share", rf"$\mu$ = {mu:g}", marker, 100)
+        panel(axs[1], sel, "material.rolling_limit", "st_yy_share", rf"$\mu$ = {mu:g}", marker, 100)
+        panel(axs[2], sel, "material.rolling_limit", "mu_eff", rf"$\mu$ = {mu:g}", marker)
+    axs[0].set_ylabel(r"$\sigma^t_{xy}/\sigma_{xy}$ (%)")
+    axs[1].set_ylabel(r"$\sigma^t_{yy}/\sigma_{yy}$ (%)")
+    axs[2].set_ylabel(r"$\mu_{eff}$")
+    for ax in axs:
+        ax.set_xscale("log")
+        ax.set_xlabel(r"rolling limit ($|\Gamma_r| \leq$ limit $a F_n$)")
+    axs[0].legend(fontsize=8)
+    letter(axs)
+    save(fig, path)
+
+
+def fig_isostatic(rows, path):
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    mus = sorted({r["material.friction"] for r in rows})
+    for ax, mu in zip(axs[:2], mus):
+        for kap, marker in zip(sorted({r["loading.kappa"] for r in rows}), "osD^v"):
+            sel = [r for r in rows if r["material.friction"] == mu and r["loading.kappa"] == kap]
+            panel(ax, sel, "loading.inertial_number", "Z", rf"Z, $\kappa$ = {kap:g}", marker)
+            panel(ax, sel, "loading.inertial_number", "Z_nonrattler", None, marker)
+        ax.axhline(6, color="grey", ls=":", lw=1)
+        ax.set_title(rf"$\mu$ = {mu:g} (open: non-rattlers)", fontsize=10)
+        ax.set_xscale("log")
+        ax.set_xlabel("I")
+        ax.set_ylabel("Z")
+    axs[0].legend(fontsize=8)
+    for mu, marker in zip(mus, "os"):
+        sel = [r for r in rows if r["material.friction"] == mu]
+        panel(axs[2], sel, "loading.inertial_number", "nu", rf"$\mu$ = {mu:g}", marker)
+    axs[2].set_xscale("log")
+    axs[2].set_xlabel("I")
+    axs[2].set_ylabel(r"$\nu$")
+    axs[2].legend(fontsize=8)
+    letter(axs)
+    save(fig, path)
+
+
+def fig_beta_normal_stress(rows, path):
+    fig, axs = plt.subplots(1, 4, figsize=(17, 4))
+    combos = sorted({(r["material.rolling"], r["material.twisting"]) for r in rows}, reverse=True)
+    for (roll, twist), marker in zip(combos, "osD^"):
+        sel = [r for r in rows if r["material.rolling"] == roll and r["material.twisting"] == twist]
+        label = f"rolling {onoff(roll)}, twisting {onoff(twist)}"
+        panel(axs[0], sel, "loading.inertial_number", "beta_sigma", label, marker)
+        panel(axs[1], sel, "loading.inertial_number", "N1", label, marker)
+        panel(axs[2], sel, "loading.inertial_number", "N2", label, marker)
+        for r in sel:  # eq. 14's prefactor: k_i / (ks (nu Z)^(2/3) kappa^(1/3) (sigma^n_i / sigma_yy)^(2/3))
+            for e in ("1", "2"):
+                scale = (r["muZ_mean"] * r["sigma_n" + e + "_mean"]) ** (2 / 3) * r["kappa"] ** (1 / 3)
+                r["kn" + e + "_mean"], r["kn" + e + "_se"] = r["k" + e + "_mean"] / scale, r["k" + e + "_se"] / scale
+        panel(axs[3], sel, "loading.inertial_number", "kn1", label + " (1)", marker)
+        panel(axs[3], sel, "loading.inertial_number", "kn2", None, marker)
+    axs[0].axhline(45, color="grey", ls=":", lw=1)
+    axs[0].set_ylabel(r"$\beta_\sigma$ (deg)")
+    axs[1].set_ylabel(r"$(\sigma_{xx} - \sigma_{yy}) / \sigma_{yy}$")
+    axs[2].set_ylabel(r"$(\sigma_{yy} - \sigma_{zz}) / \sigma_{yy}$")
+    axs[3].set_ylabel(r"$k_i / (k_s (\nu Z)^{2/3} \kappa^{1/3} (\sigma^n_i/\sigma_{yy})^{2/3})$")
+    for ax in axs:
+        ax.set_xscale("log")
+        ax.set_xlabel("I")
+    axs[1].legend(fontsize=7)
+    letter(axs)
+    save(fig, path)
+
+
+def lag_rows(rows):
+    """The thermal-lag study's runs with lag_e = k_direct_e / k_steady_e. The
+    reference is the steady-integrator run at the same I: without thermal
+    expansion the mechanics do not depend on the thermal settings, so both
+    runs have the same networks and k_sum, and the ratio of their
+    k_direct / k_sum compares the two fields on the same contacts. Without
+    that run, k_steady is the snapshot networks' steady field."""
+    steady = {r["loading.inertial_number"]: r for r in rows if r.get("thermal.integrator") == "steady"}
+    for r in rows:
+        if r.get("thermal.integrator") == "steady":
+            r["pe_th"] = 0.0  # no capacity: the network's steady field at every step
+        ref = steady.get(r["loading.inertial_number"])
+        for e in ("1", "2"):
+            if ref is not None:
+                m, rm = r[f"ratio{e}_mean"], ref[f"ratio{e}_mean"]
+                r[f"lag{e}_mean"] = m / rm
+                r[f"lag{e}_se"] = math.hypot(r[f"ratio{e}_se"] / rm, ref[f"ratio{e}_se"] * m / rm**2)
+            else:
+                kst = r[f"snap_ratio{e}_mean"] * r[f"k{e}_mean"]
+                r[f"lag{e}_mean"] = r[f"kd{e}_mean"] / kst
+                r[f"lag{e}_se"] = r[f"kd{e}_se"] / kst
+    return rows
+
+
+def lag_criterion(rows, tol=0.01):
+    """Per I: the largest Pe_th below which both k_direct eigenvalues are
+    within tol of the steady-network ones (log-linear interpolation)."""
+    out = {}
+    for I in sorted({r["loading.inertial_number"] for r in rows}):
+        sel = sorted([r for r in rows if r["loading.inertial_number"] == I and r["pe_th"] > 0], key=lambda r: r["pe_th"])
+        dev = [max(r["lag1_mean"], r["lag2_mean"]) - 1 for r in sel]
+        x = math.nan
+        for k in range(len(sel)):
+            if dev[k] > tol:
+                if k == 0:
+                    x = -sel[0]["pe_th"]  # already above at the smallest Pe: an upper bound
+                else:
+                    p0, p1 = math.log(sel[k - 1]["pe_th"]), math.log(sel[k]["pe_th"])
+                    w = (tol - dev[k - 1]) / (dev[k] - dev[k - 1])
+                    x = math.exp(p0 + w * (p1 - p0))
+                break
+        out[I] = x
+    return out
+
+
+def fig_thermal_lag_pe(rows, path):
+    rows = lag_rows(rows)
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4))
+    for I, marker in zip(sorted({r["loading.inertial_number"] for r in rows}), "osD^v"):
+        sel = [r for r in rows if r["loading.inertial_number"] == I and r["pe_th"] > 0]
+        panel(axs[0], sel, "pe_th", "lag1", f"I = {I:g}", marker)
+        panel(axs[1], sel, "pe_th", "lag2", f"I = {I:g}", marker)
+        line = panel(axs[2], sel, "pe_th", "ratio2", f"I = {I:g}", marker)
+        ref = [r for r in rows if r["loading.inertial_number"] == I and r["pe_th"] == 0]
+        for r in ref:
+            axs[2].axhline(r["ratio2_mean"], ls="--", lw=1, color=axs[2].lines[-1].get_color() if axs[2].lines else None)
+        del line
+    for ax in axs[:2]:
+        ax.axhline(1.01, color="grey", ls=":", lw=1)
+        ax.axhline(1.0, color="grey", lw=0.5)
+    axs[0].set_ylabel(r"$k^{direct}_1 / k^{steady}_1$")
+    axs[1].set_ylabel(r"$k^{direct}_2 / k^{steady}_2$")
+    axs[2].set_ylabel(r"$k^{direct}_2 / k^{sum}_2$ (dashed: steady integrator)")
+    for ax in axs:
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$Pe_{th} = \dot\gamma \langle C_i \rangle / \langle \sum_j H_{ij} \rangle$")
+    axs[0].legend(fontsize=8)
+    letter(axs)
+    save(fig, path)
+
+
+FIGURES = {"sigma_t_shares": fig_sigma_t_shares, "rolling_limit": fig_rolling_limit, "isostatic": fig_isostatic,
+           "thermal_lag_pe": fig_thermal_lag_pe, "beta_normal_stress": fig_beta_normal_stress}
+
+
+# --------------------------------------------------------------------------
+# the findings, in words, from the numbers
+
+def pm(r, q, scale=1.0, digits=3):
+    return f"{r[q + '_mean'] * scale:.{digits}g} ± {r[q + '_se'] * scale:.2g}"
+
+
+def pick(rows, **want):
+    for r in rows:
+        if all(r.get(k.replace("__", ".")) == v for k, v in want.items()):
+            return r
+    return None
+
+
+def text_sigma_t_shares(rows):
+    mu = max(r["material.friction"] for r in rows)
+    on = pick(rows, material__friction=mu, material__rolling=True, material__twisting=True)
+    off = pick(rows, material__friction=mu, material__rolling=False, material__twisting=False)
+    roll = pick(rows, material__friction=mu, material__rolling=True, material__twisting=False)
+    twist = pick(rows, material__friction=mu, material__rolling=False, material__twisting=True)
+    if not all((on, off, roll, twist)):
+        return ["(incomplete)"]
+    plain = [r for r in rows if r["material.rolling"] is False and r["material.twisting"] is False]
+    return [
+        f"At mu = {mu:g}: sigma^t_xy / sigma_xy = {pm(on, 'st_xy_share', 100)} % with rolling and twist "
+        f"resistance, {pm(roll, 'st_xy_share', 100)} % with rolling only, {pm(twist, 'st_xy_share', 100)} % with "
+        f"twisting only and {pm(off, 'st_xy_share', 100)} % with neither; sigma^t_yy / sigma_yy = "
+        f"{pm(on, 'st_yy_share', 100)} %, {pm(roll, 'st_yy_share', 100)} %, {pm(twist, 'st_yy_share', 100)} % and "
+        f"{pm(off, 'st_yy_share', 100)} %.",
+        "",
+        f"**Cause.** Rolling resistance adds {100 * (on['st_xy_share_mean'] - twist['st_xy_share_mean']):.1f} "
+        f"points to the shear share and {100 * (on['st_yy_share_mean'] - twist['st_yy_share_mean']):.1f} to the "
+        f"normal share at mu = {mu:g}; twist resistance adds "
+        f"{100 * (on['st_xy_share_mean'] - roll['st_xy_share_mean']):.1f} and "
+        f"{100 * (on['st_yy_share_mean'] - roll['st_yy_share_mean']):.1f}. With neither, the largest shares over "
+        f"the friction range are {100 * max(r['st_xy_share_mean'] for r in plain):.1f} % and "
+        f"{100 * max(r['st_yy_share_mean'] for r in plain):.1f} %, the paper's 'up to 20 %' and 'under 3 %': "
+        f"the full model's larger shear share (row 6a) comes from its rolling and twist resistance.",
+    ]
+
+
+def text_rolling_limit(rows):
+    out = []
+    for mu in sorted({r["material.friction"] for r in rows}):
+        sel = sorted([r for r in rows if r["material.friction"] == mu], key=lambda r: r["material.rolling_limit"])
+        out.append(f"mu = {mu:g}: sigma^t_xy / sigma_xy from {pm(sel[0], 'st_xy_share', 100)} % (rolling limit "
+                   f"{sel[0]['material.rolling_limit']:g}) to {pm(sel[-1], 'st_xy_share', 100)} % (limit "
+                   f"{sel[-1]['material.rolling_limit']:g}); sigma^t_yy / sigma_yy from "
+                   f"{pm(sel[0], 'st_yy_share', 100)} % to {pm(sel[-1], 'st_yy_share', 100)} %.")
+    out += ["", "**Cause.** The shares rise steadily with the rolling limit: a weak rolling resistance "
+            "(limit <= 0.1) gives the shares of the model without it, the default limit 1 those of the full model."]
+    return out
+
+
+def text_thermal_lag_pe(rows):
+    rows = lag_rows(rows)
+    out = []
+    for r in sorted(rows, key=lambda r: (-r["loading.inertial_number"], -r["pe_th"])):
+        if r["pe_th"] > 0:
+            out.append(f"- I = {r['loading.inertial_number']:g}, time_scale {r['thermal.time_scale']:g}: "
+                       f"Pe_th = {r['pe_th']:.3g}, k_direct / k_steady = {pm(r, 'lag1', digits=4)} (major), "
+                       f"{pm(r, 'lag2', digits=4)} (minor); k_direct / k_sum = {pm(r, 'ratio1', digits=4)}, "
+                       f"{pm(r, 'ratio2', digits=4)}")
+        else:
+            out.append(f"- I = {r['loading.inertial_number']:g}, steady integrator: k_direct / k_sum = "
+                       f"{pm(r, 'ratio1', digits=4)}, {pm(r, 'ratio2', digits=4)}")
+    crit = lag_criterion(rows)
+    parts = [(f"I = {I:g}: Pe_th <= {x:.2g}" if x > 0 else f"I = {I:g}: below {-x:.2g} (not reached)")
+             for I, x in crit.items() if not math.isnan(x)]
+    out += ["", "**Criterion** (k_direct within 1 % of the steady-network conductivity, both eigenvalues): "
+            + ("; ".join(parts) if parts else "not crossed in the runs so far") + "."]
+    return out
+
+
+TEXTS = {"sigma_t_shares": text_sigma_t_shares, "rolling_limit": text_rolling_limit,
+         "thermal_lag_pe": text_thermal_lag_pe}
+
+
+def write_markdown(names, path):
+    """validation/report/STUDIES.md: each study's header comment, its numbers in words and its figure."""
+    lines = ["# Controlled studies (issue 28)", "",
+             "Generated by `python3 -m granheat_report.studies` (from validation/) from the committed CSVs in "
+             "`report/studies/`; sweep files in `validation/studies/`. ± is one autocorrelation-corrected standard "
+             "error of the steady mean; error bars in the figures are 2 SE.", ""]
+    for name in names:
+        csv_path = os.path.join(REPORT, name + ".csv")
+        if not os.path.exists(csv_path):
+            continue
+        rows = read_csv(csv_path)
+        done = complete(rows)
+        with open(os.path.join(STUDIES, name + ".toml")) as f:
+            header = [ln[2:].rstrip() for ln in f if ln.startswith("# ")]
+        lines += [f"## {name}", "", " ".join(header).replace("Study (issue 28): ", ""), "",
+                  f"Runs: {len(done)} complete of {len(rows)} (`validation/studies/{name}.toml`).", ""]
+        if name in TEXTS and done:
+            lines += TEXTS[name](done) + [""]
+        if os.path.exists(os.path.join(REPORT, name + ".png")):
+            lines += [f"![{name}](studies/{name}.png)", ""]
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("studies", nargs="*", help="study names (default: every validation/studies/*.toml)")
+    p.add_argument("--from-csv", action="store_true", help="redraw the figures from the committed CSVs")
+    a = p.parse_args(argv)
+    names = a.studies or sorted(os.path.splitext(os.path.basename(s))[0]
+                                for s in glob.glob(os.path.join(STUDIES, "*.toml")))
+    for name in names:
+        csv_path = os.path.join(REPORT, name + ".csv")
+        if a.from_csv:
+            rows = read_csv(csv_path)
+        else:
+            _, rows = summarise(name)
+            if not rows:
+                print(f"{name}: no outputs yet", file=sys.stderr)
+                continue
+            write_csv(csv_path, rows)
+            rows = read_csv(csv_path)
+        done = complete(rows)
+        print(f"{name}: {len(done)} complete of {len(rows)} runs -> {csv_path}")
+        if name in FIGURES and done:
+            FIGURES[name](done, os.path.join(REPORT, name + ".png"))
+    write_markdown(names, os.path.join(REPORT, "..", "STUDIES.md"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
