@@ -210,6 +210,20 @@ add_executable(granheat src/main.cpp)
 target_link_libraries(granheat PRIVATE granheat_core CLI11::CLI11)
 target_compile_options(granheat PRIVATE ${GRANHEAT_WARNINGS})
 
+# cmake --install: the binary, and beside it the Python package (python/granheat,
+# pure Python) in the interpreter's site directory under the same prefix
+# (/usr/local/lib/python3.N/dist-packages, on Debian's sys.path).
+include(GNUInstallDirs)
+install(TARGETS granheat RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(GRANHEAT_PYTHON_SITE "lib/python3/dist-packages")
+if(EXISTS /usr/bin/python3)
+  execute_process(COMMAND /usr/bin/python3 -c "import sys; print(f'lib/python3.{sys.version_info[1]}/dist-packages')"
+    OUTPUT_VARIABLE GRANHEAT_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+set(GRANHEAT_PYTHON_INSTALL_DIR "${GRANHEAT_PYTHON_SITE}" CACHE STRING
+    "Where cmake --install puts the granheat Python package (relative to the prefix)")
+install(DIRECTORY python/granheat DESTINATION ${GRANHEAT_PYTHON_INSTALL_DIR} PATTERN __pycache__ EXCLUDE)
+
 # MPI batch: only src/app/batch_mpi.cpp sees mpi.h, only granheat links MPI
 # (the modules, the tests and the rest stay MPI-free; HDF5 stays serial).
 string(TOUPPER "${GRANHEAT_MPI}" GRANHEAT_MPI_MODE)
@@ -279,6 +293,13 @@ if(GRANHEAT_TESTS)
     add_test(NAME ValidationReport.PythonUnitTests
       COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/validation/tests
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/validation)
+    # The Python package (python/granheat) on outputs this build's granheat
+    # writes, and the README's Python quick start.
+    add_test(NAME PythonPackage.UnitTests
+      COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/python/tests
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(PythonPackage.UnitTests PROPERTIES
+      ENVIRONMENT "GRANHEAT_BINARY=$<TARGET_FILE:granheat>;MPLBACKEND=Agg")
   endif()
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode

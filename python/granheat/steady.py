@@ -1,0 +1,69 @@
+"""Steady-state statistics, the estimator of granheat's C++
+steady_statistics (include/granheat/measure/steady_state.hpp) that
+`granheat batch` writes into summary.csv / summary.h5:
+
+    mean, var = (1/n) sum (x - mean)^2,
+    tau_int = 1/2 + sum_{t=1}^{M} rho(t), M the first lag with M >= 5 tau_int,
+    stderr = sqrt(var / n * 2 tau_int)     (tau_int at least 1/2).
+
+Also the split of the time-series datasets into the summary's scalar
+columns (sigma_xy, q_cond_f1_y, k_along_gradient_f0, ...)."""
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+
+class SteadyStatistics(NamedTuple):
+    samples: int
+    mean: float
+    std: float
+    stderr: float
+    tau_int: float  # integrated autocorrelation time, in samples
+
+
+def steady_statistics(x):
+    """Mean and autocorrelation-corrected standard error of the samples x
+    (every sample counts, as in the C++: a NaN gives NaN)."""
+    x = np.asarray(x, dtype=float).reshape(-1)
+    n = x.size
+    if n == 0:
+        return SteadyStatistics(0, math.nan, math.nan, math.nan, 0.5)
+    # Sums in sequence, as the C++ loop (cumsum adds left to right; sum() and
+    # dot() would add pairwise): the same roundings, so constant columns
+    # (Lx) give the same round-off variance.
+    mean = float(np.cumsum(x)[-1]) / n
+    d = x - mean
+    var = float(np.cumsum(d * d)[-1]) / n
+    std = math.sqrt(var)
+    if n < 2:
+        return SteadyStatistics(n, mean, std, math.nan, 0.5)
+    if var == 0:
+        return SteadyStatistics(n, mean, std, 0.0, 0.5)
+    tau = 0.5
+    for t in range(1, n):
+        tau += float(np.cumsum(d[:-t] * d[t:])[-1]) / (n * var)
+        if t >= 5.0 * tau:
+            break
+    tau = max(tau, 0.5)
+    return SteadyStatistics(n, mean, std, math.sqrt(var / n * 2.0 * tau), tau)
+
+
+AXES = "xyz"
+
+
+def split_components(name, data):
+    """The scalar columns of one time-series dataset (rows first), named as
+    in the batch summary: a T x 3 x 3 tensor gives name_xx ... name_zz, a
+    T x F x 3 flux (q_*) name_f0_x ..., a T x F array name_f0 ...; a T
+    array is its own column."""
+    data = np.asarray(data)
+    if data.ndim == 1:
+        return {name: data}
+    if data.ndim == 3 and data.shape[1:] == (3, 3) and not name.startswith("q_"):
+        return {f"{name}_{AXES[a]}{AXES[b]}": data[:, a, b] for a in range(3) for b in range(3)}
+    if data.ndim == 3 and data.shape[2] == 3:
+        return {f"{name}_f{f}_{AXES[c]}": data[:, f, c] for f in range(data.shape[1]) for c in range(3)}
+    if data.ndim == 2:
+        return {f"{name}_f{f}": data[:, f] for f in range(data.shape[1])}
+    return {}
