@@ -2,9 +2,10 @@
 
 Modules, in the order the report is built:
 
-    runs     read the sweeps' run outputs (h5py) into run dicts: derived
+    runs     read the sweeps' run outputs (granheat.open) into run dicts: derived
              series, steady statistics, drift, snapshot analysis
-    stats    steady-state means and autocorrelation-corrected errors, tensor
+    stats    steady-state means and autocorrelation-corrected errors
+             (granheat.steady_statistics), tensor
              eigen-decompositions, power-law fits
     network  steady temperature field of a frozen contact network
              (scipy.sparse), k_steady

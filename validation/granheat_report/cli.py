@@ -4,12 +4,13 @@ and the PHYSICS.md 7 claims table, from the outputs of the validation sweeps.
     /usr/bin/python3 validation/report.py --mode full|quick --out OUT_DIR \\
         --report REPORT_DIR --sweep=SWEEP.toml [--sweep=...]
 
-Reads every run output (OUT.h5) of the sweeps directly (h5py); steady-state
-means and their autocorrelation-corrected standard errors are computed here
-with the estimator of granheat batch (Sokal's automatic window, see
-include/granheat/measure/steady_state.hpp), including for derived quantities
-(ratios, projections) that summary.csv does not hold; summary.csv is read to
-cross-check our means against granheat's own.
+Reads every run output (OUT.h5) of the sweeps with the granheat Python
+package (python/granheat); steady-state means and their
+autocorrelation-corrected standard errors are computed here with the
+estimator of granheat batch (granheat.steady_statistics, Sokal's automatic
+window), including for derived quantities (ratios, projections) that the
+batch summary does not hold; the batch summary (granheat.read_summary) is
+read to cross-check our means against granheat's own.
 
 Exit code: 0; 1 in --mode quick when a gated claim FAILS; 2 on an error
 (no readable run at all).

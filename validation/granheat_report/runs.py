@@ -2,7 +2,6 @@
 derived time series, steady statistics, drift, transient length and the
 snapshot analysis (steady network, recount, velocity profile); accessors used
 by claims, figures and writer."""
-import csv
 import glob
 import math
 import os
@@ -10,9 +9,10 @@ import re
 import time
 import tomllib
 
-os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")  # read outputs a running sweep is writing
-import h5py  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+
+from . import granheat_package  # noqa: F401 (puts python/ on the path)
+import granheat  # noqa: E402 (reads outputs a running sweep is writing: no HDF5 file lock)
 
 from .network import steady_network_k  # noqa: E402
 from .recount import recount_check  # noqa: E402
@@ -107,16 +107,14 @@ SNAP_KEYS = ("snap_ratio1", "snap_ratio2", "snap_dirichlet", "snap_dyn_over_stea
              "snap_strain", "network_residual")
 
 
-def analyse_snapshots(f, steady_from, ks, recount, shear_rate=math.nan):
+def analyse_snapshots(run, steady_from, ks, recount, shear_rate=math.nan):
     """Steady-network k on every steady snapshot (mean and SE over them), the
     velocity profile; with recount, an independent recount of the contacts,
     sigma and k_sum on the last steady snapshot."""
     out = {k: [] for k in SNAP_KEYS}
-    snaps = sorted(f["snapshots"].keys()) if "snapshots" in f else []
     last = None
     profiles = []  # mean v_x in 10 layers across y, over the steady snapshots (localisation check)
-    for name in snaps:
-        s = f["snapshots"][name]
+    for s in run.snapshots:
         if float(s.attrs.get("strain", -1)) < steady_from - 1e-9 or "contacts" not in s:
             continue
         last = s
@@ -135,11 +133,11 @@ def analyse_snapshots(f, steady_from, ks, recount, shear_rate=math.nan):
     return res
 
 
-def mean_f13(f, steady_from):
+def mean_f13(run, steady_from):
     """<f^(1/3)> of the normal forces f = Fn / <Fn>, averaged over the steady
     snapshots."""
     f13 = []
-    for s in (f["snapshots"].values() if "snapshots" in f else []):
+    for s in run.snapshots:
         if float(s.attrs.get("strain", -1)) >= steady_from and "contacts" in s:
             fn = np.asarray(s["contacts/normal_force"][()], dtype=float)
             fn = fn.reshape(-1) if fn.ndim == 1 else np.linalg.norm(fn, axis=-1) if fn.shape[-1] == 3 else fn.reshape(-1)
@@ -152,19 +150,18 @@ def mean_f13(f, steady_from):
 # --------------------------------------------------------------------------
 # one run
 
-def run_parameters(f, name, path):
-    status = f.attrs.get("status", b"")
-    status = status.decode() if isinstance(status, bytes) else str(status)
-    cfg = tomllib.loads(f.attrs["config"] if isinstance(f.attrs["config"], str) else f.attrs["config"].decode())
-    return dict(name=name, path=path, status=status, target=float(f.attrs["normal_stress"]),
-                mu=float(cfg["material"]["friction"]), kappa=float(f.attrs["kappa"]),
-                I=float(f.attrs["inertial_number"]), N=int(cfg["grains"]["count"]),
+def run_parameters(run, name, path):
+    status = str(run.attrs.get("status", ""))
+    cfg, attrs = run.config, run.attrs
+    return dict(name=name, path=path, status=status, target=float(attrs["normal_stress"]),
+                mu=float(cfg["material"]["friction"]), kappa=float(attrs["kappa"]),
+                I=float(attrs["inertial_number"]), N=int(cfg["grains"]["count"]),
                 strain_total=float(cfg["loading"]["strain"]),
                 ks=float(cfg["material"]["conductivity"]),
                 time_scale=float(cfg.get("thermal", {}).get("time_scale", 1.0)),
-                version=str(f.attrs.get("granheat_version", "?")),
-                wall=float(f.attrs.get("wall_seconds", math.nan)),
-                us_per_grain_step=float(f.attrs.get("microseconds_per_grain_step", math.nan)))
+                version=str(attrs.get("granheat_version", "?")),
+                wall=float(attrs.get("wall_seconds", math.nan)),
+                us_per_grain_step=float(attrs.get("microseconds_per_grain_step", math.nan)))
 
 
 def log_wall_seconds(path):
@@ -293,26 +290,26 @@ def read_run(path, steady_from, log, recount=True):
     """One run output, or None (unreadable, no time series; said in log)."""
     name = os.path.splitext(os.path.basename(path))[0]
     try:
-        f = h5py.File(path, "r")
-    except OSError as e:
+        output = granheat.open(path)
+    except granheat.GranheatFileError as e:
         log.append(f"{name}: unreadable ({e})")
         return None
-    with f:
-        run = run_parameters(f, name, path)
-        if "timeseries" not in f or "strain" not in f["timeseries"]:
+    with output:
+        run = run_parameters(output, name, path)
+        if "strain" not in output.timeseries:
             log.append(f"{name}: no timeseries")
             return None
-        ts = {k: f["timeseries"][k][()] for k in f["timeseries"].keys()}
-        run["f13"] = mean_f13(f, steady_from)
+        ts = dict(output.timeseries)
+        run["f13"] = mean_f13(output, steady_from)
         try:
-            run["snap"] = analyse_snapshots(f, steady_from, run["ks"], recount and run["status"] == "complete",
-                                            float(f.attrs["shear_rate"]))
+            run["snap"] = analyse_snapshots(output, steady_from, run["ks"], recount and run["status"] == "complete",
+                                            float(output.attrs["shear_rate"]))
         except (KeyError, ValueError, OSError) as e:
             log.append(f"{name}: snapshot analysis failed: {e}")
             run["snap"] = {}
     strain = ts["strain"]
     n_rows = strain.size
-    ts = {k: v[:n_rows] for k, v in ts.items() if v.shape[0] >= n_rows}
+    ts = {k: v for k, v in ts.items() if v.shape[0] >= n_rows}
     run["strain_reached"] = float(strain[-1]) if n_rows else 0.0
     run["rows"] = n_rows
     segs = log_wall_seconds(path)
@@ -337,15 +334,17 @@ def parse_sweep(path):
     return dict(path=path, output_dir=out, steady_from=doc.get("steady_from_strain"), doc=doc)
 
 
-def read_summary_csv(output_dir):
-    p = os.path.join(output_dir, "summary.csv")
-    rows = {}
-    if not os.path.exists(p):
-        return rows
-    with open(p, newline="") as f:
-        for r in csv.DictReader(f):
-            rows[r["run"]] = r
-    return rows
+def read_summary_rows(output_dir, log):
+    """The batch summary's rows by run name (granheat.read_summary: floats
+    of summary.h5), or {} without a summary."""
+    try:
+        summary = granheat.read_summary(output_dir)
+    except granheat.GranheatFileError as e:
+        if os.path.exists(os.path.join(output_dir, "summary.h5")) or os.path.exists(
+                os.path.join(output_dir, "summary.csv")):
+            log.append(f"batch summary unreadable: {e}")
+        return {}
+    return {name: summary.row(name) for name in summary.runs}
 
 
 def run_outputs(output_dir):
@@ -371,13 +370,13 @@ def read_with_retry(fp, steady_from, log):
 
 def cross_check(r, s, xcheck):
     """Our steady means of k1, Z, nu, k_direct1 beside granheat batch's
-    summary.csv row s: appends (run, quantity, theirs, ours, se theirs, se
+    summary row s (granheat.read_summary): appends (run, quantity, theirs, ours, se theirs, se
     ours) to xcheck."""
     for k, mine in (("k1", "k1"), ("Z", "Z"), ("nu", "nu"), ("k_direct1", "kd1")):
         col = f"{k}_mean"
-        if col in s and s[col] not in ("", "nan") and mine in r["st"]:
-            theirs = float(s[col])
-            se_t = float(s.get(f"{k}_stderr") or "nan")
+        if col in s and math.isfinite(s[col]) and mine in r["st"]:
+            theirs = s[col]
+            se_t = s.get(f"{k}_stderr", math.nan)
             xcheck.append((r["name"], k, theirs, r["st"][mine]["mean"], se_t, r["st"][mine]["se"]))
 
 
@@ -388,7 +387,7 @@ def load_runs(sweep_paths, log):
     for sp in sweep_paths:
         sw = parse_sweep(sp)
         sweeps.append(sw)
-        summary = read_summary_csv(sw["output_dir"])
+        summary = read_summary_rows(sw["output_dir"], log)
         for fp in run_outputs(sw["output_dir"]):
             r = read_with_retry(fp, sw["steady_from"], log)
             if r is None:

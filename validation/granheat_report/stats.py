@@ -3,37 +3,17 @@ import math
 
 import numpy as np
 
-
-def autocorr_time(d, var):
-    """Integrated autocorrelation time (in samples) of the centred series d of
-    variance var (> 0): tau = 1/2 + sum_t rho(t), summed up to Sokal's
-    automatic window, the first t >= 5 tau; at least 1/2."""
-    n = d.size
-    tau = 0.5
-    for t in range(1, n):
-        tau += float(np.dot(d[:-t], d[t:])) / (n * var)
-        if t >= 5.0 * tau:
-            break
-    return max(tau, 0.5)
+from . import granheat_package  # noqa: F401 (puts python/ on the path)
+from granheat import steady_statistics  # noqa: E402
 
 
 def steady_stats(x):
     """Mean, standard error (integrated autocorrelation time, Sokal window
-    M >= 5 tau), std and tau_int (in samples), as granheat's steady_statistics
-    (include/granheat/measure/steady_state.hpp). Non-finite samples are dropped."""
+    M >= 5 tau), std and tau_int (in samples): granheat.steady_statistics,
+    the estimator of granheat batch, on the finite samples of x."""
     x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    n = x.size
-    if n == 0:
-        return dict(mean=math.nan, se=math.nan, std=math.nan, tau=math.nan, n=0)
-    m = x.mean()
-    var = ((x - m) ** 2).mean()
-    if n < 2:
-        return dict(mean=m, se=math.nan, std=math.sqrt(var), tau=0.5, n=n)
-    if var == 0:
-        return dict(mean=m, se=0.0, std=0.0, tau=0.5, n=n)
-    tau = autocorr_time(x - m, var)
-    return dict(mean=m, se=math.sqrt(var / n * 2.0 * tau), std=math.sqrt(var), tau=tau, n=n)
+    s = steady_statistics(x[np.isfinite(x)])
+    return dict(mean=s.mean, se=s.stderr, std=s.std, tau=s.tau_int if s.samples else math.nan, n=s.samples)
 
 
 def moving_average(x, w):
