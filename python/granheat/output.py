@@ -173,6 +173,7 @@ class Run:
 
     def _read_timeseries(self):
         ts = Timeseries()
+        self._raw_timeseries = {}  # every row of every dataset, for steady()
         if "timeseries" not in self.file:
             return ts
         raw = {k: v[()] for k, v in self.file["timeseries"].items() if isinstance(v, h5py.Dataset)}
@@ -201,7 +202,7 @@ class Run:
         numbers as the batch summary (summary.h5) of this run."""
         if from_strain is None:
             from_strain = 0.5 * float(self.config.get("loading", {}).get("strain", 0.0))
-        raw = getattr(self, "_raw_timeseries", {})
+        raw = self._raw_timeseries
         if "strain" not in raw:
             return {}
         keep = np.flatnonzero(raw["strain"] >= from_strain)
@@ -221,8 +222,8 @@ class Run:
         self.close()
 
     def __repr__(self):
-        return (f"<granheat run '{self.path}' {self.status}, {self.timeseries['strain'].shape[0] if 'strain' in self.timeseries else 0}"
-                f" rows, {len(self.snapshots)} snapshots>")
+        rows = self.timeseries["strain"].shape[0] if "strain" in self.timeseries else 0
+        return f"<granheat run '{self.path}' {self.status}, {rows} rows, {len(self.snapshots)} snapshots>"
 
 
 def open(path):  # noqa: A001 (granheat.open, as h5py.File / tarfile.open)
