@@ -33,8 +33,11 @@ _made = {}
 
 
 def binary():
-    exe = os.environ.get("GRANHEAT_BINARY") or os.path.join(SOURCE_DIR, "build", "granheat")
+    given = os.environ.get("GRANHEAT_BINARY")
+    exe = given or os.path.join(SOURCE_DIR, "build", "granheat")
     if not os.access(exe, os.X_OK):
+        if given:  # ctest names the build's binary: it must be there
+            raise RuntimeError(f"GRANHEAT_BINARY='{given}' is not an executable")
         raise unittest.SkipTest(f"no granheat binary at '{exe}' (set GRANHEAT_BINARY)")
     return exe
 
