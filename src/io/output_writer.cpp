@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "granheat/core/error.hpp"
+#include "granheat/io/xdmf_writer.hpp"
 
 namespace granheat {
 
@@ -29,7 +30,8 @@ std::vector<double> flatten(const std::vector<Vec3>& v, const std::vector<std::s
 
 }  // namespace
 
-OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h) : file_(io::Hdf5File::create(path)) {
+OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h)
+    : file_(io::Hdf5File::create(path)), xdmf_(path) {
   file_.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
   file_.set_attribute("/", "config", h.config);
   file_.set_attribute("/", "kappa", h.kappa);
@@ -49,6 +51,7 @@ OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h) : fil
   file_.create_group("/timeseries");
   file_.create_group("/snapshots");
   file_.flush();
+  xdmf_.write();
 }
 
 OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snapshots) {
@@ -64,6 +67,9 @@ OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snaps
   }
   w.snapshots_ = snapshots;
   w.file_.flush();
+  w.xdmf_ = io::XdmfWriter(path);
+  w.xdmf_.rebuild(w.file_);
+  w.xdmf_.write();
   return w;
 }
 
@@ -210,8 +216,12 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
   file_.set_attribute(g, "Ly", m.lengths.y());
   file_.set_attribute(g, "Lz", m.lengths.z());
   file_.set_attribute(g, "shear_offset", m.shear_offset);
+  io::write_contact_segments(file_, g);
   ++snapshots_;
   file_.flush();
+  // After the flush: the XDMF names only snapshots that are on disk.
+  xdmf_.add_snapshot(file_, g);
+  xdmf_.write();
 }
 
 }  // namespace granheat

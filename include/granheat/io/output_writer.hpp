@@ -8,10 +8,13 @@
 //                     normal_stress, time_step, contact_time, damping_ratio)
 //   /timeseries/NAME  one extendable dataset per quantity (T, T x 3, T x 3 x 3)
 //   /snapshots/NNNNNN grains, tensors and contacts at one instant
+// Beside OUT.h5, OUT.xdmf (io/xdmf_writer.hpp) is rewritten after every
+// snapshot, for ParaView.
 // Tensors are stored row-major: element [a][b] is T_ab.
 #include <string>
 
 #include "granheat/io/hdf5_file.hpp"
+#include "granheat/io/xdmf_writer.hpp"
 #include "granheat/measure/contact_sums.hpp"
 #include "granheat/measure/measurement.hpp"
 #include "granheat/state/particles.hpp"
@@ -49,6 +52,7 @@ class OutputWriter {
   void flush() { file_.flush(); }
   [[nodiscard]] long snapshots() const { return snapshots_; }
   [[nodiscard]] io::Hdf5File& file() { return file_; }
+  [[nodiscard]] const io::XdmfWriter& xdmf() const { return xdmf_; }
 
  private:
   void append_scalar(const std::string& name, double v);
@@ -56,6 +60,7 @@ class OutputWriter {
   void append_thermal(const ThermalMeasurement& t);
   explicit OutputWriter(io::Hdf5File file) : file_(std::move(file)) {}
   io::Hdf5File file_;
+  io::XdmfWriter xdmf_;
   long snapshots_ = 0;
 };
 
