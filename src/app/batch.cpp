@@ -151,6 +151,27 @@ std::vector<Series> split_components(const std::string& name, const std::vector<
 
 }  // namespace
 
+RunSteadyStatistics steady_run_statistics(const io::Hdf5File& f, double from_strain) {
+  const std::vector<double> strain = f.read_double("/timeseries/strain");
+  std::vector<std::size_t> keep;
+  for (std::size_t k = 0; k < strain.size(); ++k)
+    if (strain[k] >= from_strain) keep.push_back(k);
+  RunSteadyStatistics out;
+  out.samples = keep.size();
+  for (const std::string& name : f.list_children("/timeseries")) {
+    std::vector<std::uint64_t> shape;
+    const std::vector<double> data = f.read_double("/timeseries/" + name, &shape);
+    for (Series& s : split_components(name, data, shape)) {
+      std::vector<double> window;
+      window.reserve(keep.size());
+      for (const std::size_t k : keep)
+        if (k < s.values.size()) window.push_back(s.values[k]);
+      out.quantities.emplace_back(s.name, steady_statistics(window));
+    }
+  }
+  return out;
+}
+
 std::pair<int, int> parse_shard(const std::string& text) {
   const std::string usage =
       "expected i/n with 0 <= i < n (e.g. 3/16, as $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT), got '" + text + "'";
@@ -386,23 +407,12 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     if (row.status.rfind("failed", 0) == 0 || row.status == "missing" || row.status == "unreadable") continue;
     try {
       const io::Hdf5File f = io::Hdf5File::open_read(run.config.output.file);
-      const std::vector<double> strain = f.read_double("/timeseries/strain");
       const double from = sweep.steady_from_strain >= 0 ? sweep.steady_from_strain : 0.5 * run.config.loading.strain;
-      std::vector<std::size_t> keep;
-      for (std::size_t k = 0; k < strain.size(); ++k)
-        if (strain[k] >= from) keep.push_back(k);
-      row.samples = keep.size();
-      for (const std::string& name : f.list_children("/timeseries")) {
-        std::vector<std::uint64_t> shape;
-        const std::vector<double> data = f.read_double("/timeseries/" + name, &shape);
-        for (Series& s : split_components(name, data, shape)) {
-          std::vector<double> window;
-          window.reserve(keep.size());
-          for (const std::size_t k : keep)
-            if (k < s.values.size()) window.push_back(s.values[k]);
-          if (std::find(columns.begin(), columns.end(), s.name) == columns.end()) columns.push_back(s.name);
-          row.stats[s.name] = steady_statistics(window);
-        }
+      const RunSteadyStatistics steady = steady_run_statistics(f, from);
+      row.samples = steady.samples;
+      for (const auto& [name, stats] : steady.quantities) {
+        if (std::find(columns.begin(), columns.end(), name) == columns.end()) columns.push_back(name);
+        row.stats[name] = stats;
       }
     } catch (const Error& e) {
       row.status = std::string("unreadable: ") + e.what();

@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "granheat/io/file_lock.hpp"
+#include "granheat/io/hdf5_file.hpp"
+#include "granheat/measure/steady_state.hpp"
 #include "granheat/scenario/sweep.hpp"
 
 namespace granheat {
@@ -96,6 +98,16 @@ BatchOutcome execute_batch_task(const BatchTask& task, const std::function<bool(
 std::string record_batch_outcome(BatchReport& report, const std::string& run_name, const BatchOutcome& outcome);
 // The closing lines of a batch log: counts, then one line per failed run.
 void log_batch_report(const BatchReport& report, std::ostream& log);
+
+// The steady-state statistics of one output (the rows from strain
+// `from_strain` on) of every timeseries quantity, tensors and per-field
+// arrays split into components (sigma_xy, q_cond_f0_x, ...), in the file's
+// order. The numbers of summary.csv and of `granheat info`.
+struct RunSteadyStatistics {
+  std::size_t samples = 0;
+  std::vector<std::pair<std::string, SteadyStatistics>> quantities;
+};
+RunSteadyStatistics steady_run_statistics(const io::Hdf5File& file, double from_strain);
 
 // Writes OUTPUT_DIR/summary.csv and summary.h5 from the outputs present.
 void write_batch_summary(const Sweep& sweep, std::ostream& log);
