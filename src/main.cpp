@@ -1,9 +1,10 @@
-// granheat command line: run (fresh or --restart), check.
+// granheat command line: run (fresh or --restart), check, batch, info, xdmf.
 // Exit codes: 0 done, 1 batch with failed runs, 2 bad input (usage errors included) or numerical failure,
 // 3 unexpected error, 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <csignal>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 #include <tuple>
@@ -12,9 +13,11 @@
 #ifdef GRANHEAT_HAVE_MPI
 #include "granheat/app/batch_mpi.hpp"
 #endif
+#include "granheat/app/info.hpp"
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/core/parse.hpp"
+#include "granheat/io/xdmf_writer.hpp"
 #include "granheat/scenario/config.hpp"
 
 namespace {
@@ -78,6 +81,19 @@ int granheat_main(int argc, char** argv) {
   batch->add_flag("--overwrite", batch_options.overwrite, "rerun runs whose outputs exist")->excludes(resume);
   batch->add_flag("--summary-only", summary_only, "only (re)write summary.csv / summary.h5 from the outputs");
 
+  // granheat info OUT.h5: status, parameters, timing, steady-state means.
+  std::string info_path, info_from;
+  bool info_json = false;
+  auto* info = app.add_subcommand("info", "summarise a run's output: status, parameters, steady-state means");
+  info->add_option("output", info_path, "output HDF5 file")->required();
+  info->add_flag("--json", info_json, "print JSON instead of text");
+  info->add_option("--from", info_from, "steady window start strain (default: half of loading.strain)");
+
+  // granheat xdmf OUT.h5: OUT.xdmf for ParaView.
+  std::string xdmf_path;
+  auto* xdmf = app.add_subcommand("xdmf", "write OUT.xdmf beside an output OUT.h5, for ParaView");
+  xdmf->add_option("output", xdmf_path, "output HDF5 file")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -108,6 +124,25 @@ int granheat_main(int argc, char** argv) {
       granheat::write_batch_summary(sweep, std::cerr);
       if (granheat::stop_requested()) return 128 + SIGTERM;
       return report.failed > 0 ? 1 : 0;
+    }
+    if (*info) {
+      double from = -1.0;
+      if (!info_from.empty()) {
+        char* end = nullptr;
+        from = std::strtod(info_from.c_str(), &end);
+        if (end == info_from.c_str() || *end != '\0' || !(from >= 0.0))
+          throw granheat::ConfigError("--from", "must be a strain >= 0, got '" + info_from + "'");
+      }
+      const granheat::RunInfo r = granheat::read_run_info(info_path, from);
+      if (info_json)
+        granheat::print_run_info_json(r, std::cout);
+      else
+        granheat::print_run_info(r, std::cout);
+      return 0;
+    }
+    if (*xdmf) {
+      std::cout << granheat::io::write_xdmf_for(xdmf_path) << "\n";
+      return 0;
     }
     if (*run && !restart.empty()) {
       const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr);
