@@ -280,6 +280,13 @@ if(GRANHEAT_TESTS)
       COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/validation/tests
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/validation)
   endif()
+  # OUT.xdmf as meshio reads it (skipped where meshio or h5py is missing).
+  if(EXISTS /usr/bin/python3)
+    add_test(NAME Xdmf.MeshioReadsTheSnapshots
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_xdmf_meshio.py $<TARGET_FILE:granheat>
+              ${PROJECT_SOURCE_DIR}/configs/default.toml)
+    set_tests_properties(Xdmf.MeshioReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
       COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_module_forces>"
