@@ -33,8 +33,8 @@ std::string dims(std::initializer_list<std::uint64_t> extents) {
 
 // A DataItem reading dataset `path` of the HDF5 file `h5`.
 std::string hdf_item(const std::string& h5, const std::string& path, const std::string& extents, bool integer) {
-  return std::string("<DataItem Dimensions=\"") + extents + "\" NumberType=\"" + (integer ? "Int" : "Float") +
-         "\" Precision=\"8\" Format=\"HDF\">" + h5 + ":" + path + "</DataItem>";
+  return std::string(R"(<DataItem Dimensions=")") + extents + R"(" NumberType=")" + (integer ? "Int" : "Float") +
+         R"(" Precision="8" Format="HDF">)" + h5 + ":" + path + "</DataItem>";
 }
 
 std::string attribute(const std::string& name, const std::string& type, const std::string& center,
@@ -122,7 +122,7 @@ void write_contact_segments(Hdf5File& file, const std::string& group) {
   file.write_dataset(group + "/contact_segment_nodes", nodes, {m, 2});
 }
 
-XdmfWriter::XdmfWriter(std::string h5_path)
+XdmfWriter::XdmfWriter(const std::string& h5_path)
     : h5_name_(xml_escaped(fs::path(h5_path).filename().string())), xdmf_path_(xdmf_path_for(h5_path)) {}
 
 void XdmfWriter::rebuild(const Hdf5File& file) {
@@ -146,8 +146,8 @@ void XdmfWriter::add_snapshot(const Hdf5File& file, const std::string& group) {
   bool ids_are_rows = true;
   for (std::size_t k = 0; k < ids.size(); ++k) ids_are_rows = ids_are_rows && ids[k] == static_cast<std::int64_t>(k);
   std::string g = grid_open("grains", time);
-  g += "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + std::to_string(n) +
-       "\" NodesPerElement=\"1\">";
+  g += R"(      <Topology TopologyType="Polyvertex" NumberOfElements=")" + std::to_string(n) +
+       R"(" NodesPerElement="1">)";
   if (ids_are_rows) {
     g += hdf_item(h5, group + "/ids", dims({n}), true);
   } else {
@@ -156,7 +156,7 @@ void XdmfWriter::add_snapshot(const Hdf5File& file, const std::string& group) {
       if (k > 0) rows += ' ';
       rows += std::to_string(k);
     }
-    g += "<DataItem Dimensions=\"" + dims({n}) + "\" NumberType=\"Int\" Precision=\"8\" Format=\"XML\">" + rows +
+    g += R"(<DataItem Dimensions=")" + dims({n}) + R"(" NumberType="Int" Precision="8" Format="XML">)" + rows +
          "</DataItem>";
   }
   g += "</Topology>\n";
@@ -182,8 +182,8 @@ void XdmfWriter::add_snapshot(const Hdf5File& file, const std::string& group) {
   std::string c = grid_open("contacts", time);
   if (file.exists(group + "/contact_segments")) {
     const std::uint64_t m = file.read_int(group + "/contacts/pairs").size() / 2;
-    c += "      <Topology TopologyType=\"Polyline\" NumberOfElements=\"" + std::to_string(m) +
-         "\" NodesPerElement=\"2\">" + hdf_item(h5, group + "/contact_segment_nodes", dims({m, 2}), true) +
+    c += R"(      <Topology TopologyType="Polyline" NumberOfElements=")" + std::to_string(m) +
+         R"(" NodesPerElement="2">)" + hdf_item(h5, group + "/contact_segment_nodes", dims({m, 2}), true) +
          "</Topology>\n";
     c += "      <Geometry GeometryType=\"XYZ\">" + hdf_item(h5, group + "/contact_segments", dims({2 * m, 3}), false) +
          "</Geometry>\n";
@@ -207,7 +207,7 @@ void XdmfWriter::add_snapshot(const Hdf5File& file, const std::string& group) {
                    file.read_attribute_double(group, "Lz")) +
        "</DataItem></Geometry>\n";
   b += attribute("shear_offset", "Scalar", "Cell",
-                 "<DataItem Dimensions=\"1\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">" +
+                 R"(<DataItem Dimensions="1" NumberType="Float" Precision="8" Format="XML">)" +
                      number(file.read_attribute_double(group, "shear_offset")) + "</DataItem>");
   for (const char* tensor : {"sigma", "sigma_kin", "k_sum", "k_direct", "k_direct_cond"})
     if (file.exists(group + "/" + tensor))

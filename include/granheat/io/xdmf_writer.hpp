@@ -40,7 +40,7 @@ void write_contact_segments(Hdf5File& file, const std::string& group);
 class XdmfWriter {
  public:
   XdmfWriter() = default;
-  explicit XdmfWriter(std::string h5_path);
+  explicit XdmfWriter(const std::string& h5_path);
 
   // The XML of every snapshot in the file (after a reopen, or for an
   // existing output), replacing what was there.
