@@ -301,6 +301,13 @@ if(GRANHEAT_TESTS)
     set_tests_properties(PythonPackage.UnitTests PROPERTIES
       ENVIRONMENT "GRANHEAT_BINARY=$<TARGET_FILE:granheat>;MPLBACKEND=Agg")
   endif()
+  # OUT.xdmf as meshio reads it (skipped where meshio or h5py is missing).
+  if(EXISTS /usr/bin/python3)
+    add_test(NAME Xdmf.MeshioReadsTheSnapshots
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_xdmf_meshio.py $<TARGET_FILE:granheat>
+              ${PROJECT_SOURCE_DIR}/configs/default.toml)
+    set_tests_properties(Xdmf.MeshioReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
   if(GRANHEAT_SIMD_X86)
     add_test(NAME SimdKernels.ShareNoInlineCode
       COMMAND sh ${PROJECT_SOURCE_DIR}/tests/check_simd_objects.sh "$<TARGET_OBJECTS:granheat_module_forces>"
