@@ -327,7 +327,8 @@ def fig_thermal_lag_pe(rows, path):
 
 
 FIGURES = {"sigma_t_shares": fig_sigma_t_shares, "rolling_limit": fig_rolling_limit, "isostatic": fig_isostatic,
-           "thermal_lag_pe": fig_thermal_lag_pe, "beta_normal_stress": fig_beta_normal_stress}
+           "thermal_lag_pe": fig_thermal_lag_pe, "beta_normal_stress": fig_beta_normal_stress,
+           "finite_size": None}
 
 
 # --------------------------------------------------------------------------
@@ -404,7 +405,60 @@ def text_thermal_lag_pe(rows):
     return out
 
 
-TEXTS = {"sigma_t_shares": text_sigma_t_shares, "rolling_limit": text_rolling_limit,
+def text_beta_normal_stress(rows):
+    out = []
+    lo, hi = min(r["loading.inertial_number"] for r in rows), max(r["loading.inertial_number"] for r in rows)
+    combos = sorted({(r["material.rolling"], r["material.twisting"]) for r in rows}, reverse=True)
+    for roll, twist in combos:
+        a = pick(rows, loading__inertial_number=lo, material__rolling=roll, material__twisting=twist)
+        b = pick(rows, loading__inertial_number=hi, material__rolling=roll, material__twisting=twist)
+        if a and b:
+            out.append(f"- rolling {onoff(roll)}, twisting {onoff(twist)}: beta_sigma = {pm(a, 'beta_sigma', digits=4)} "
+                       f"deg at I = {lo:g}, {pm(b, 'beta_sigma', digits=4)} deg at I = {hi:g}; "
+                       f"(sigma_xx - sigma_yy) / sigma_yy = {pm(a, 'N1', digits=2)} and {pm(b, 'N1', digits=2)}; "
+                       f"(sigma_yy - sigma_zz) / sigma_yy = {pm(a, 'N2', digits=2)} and {pm(b, 'N2', digits=2)}")
+    at_lo = [r for r in rows if r["loading.inertial_number"] == lo]
+    worst = max(at_lo, key=lambda r: abs(r["beta_sigma_mean"] - 45))
+    best = min(at_lo, key=lambda r: abs(r["beta_sigma_mean"] - 45))
+    out += ["", f"**Cause.** At I = {lo:g} the angle is furthest from 45 deg with rolling {onoff(worst['material.rolling'])} "
+            f"and twisting {onoff(worst['material.twisting'])} ({worst['beta_sigma_mean']:.2f} deg) and nearest with "
+            f"rolling {onoff(best['material.rolling'])} and twisting {onoff(best['material.twisting'])} "
+            f"({best['beta_sigma_mean']:.2f} deg). beta leaves 45 deg together with sigma_xx - sigma_yy (a beta above "
+            f"45 deg is sigma_xx < sigma_yy in the shear plane), and both follow the rolling resistance at low I."]
+    return out
+
+
+FINITE_SIZE_KEYS = [("k1", 4), ("k2", 4), ("beta_sigma", 4), ("Z", 4), ("nu", 4), ("mu_eff", 4), ("N1", 2), ("N2", 2)]
+
+
+def converged_from(sel, q):
+    """Smallest N whose value agrees with every larger N's within 2 combined SE."""
+    for k, r in enumerate(sel):
+        if all(abs(r[q + "_mean"] - t[q + "_mean"]) <= 2 * math.hypot(r[q + "_se"], t[q + "_se"]) for t in sel[k + 1:]):
+            return int(r["grains.count"])
+    return None
+
+
+def text_finite_size(rows):
+    out = []
+    for I in sorted({r["loading.inertial_number"] for r in rows}, reverse=True):
+        sel = sorted([r for r in rows if r["loading.inertial_number"] == I], key=lambda r: r["grains.count"])
+        ns = ", ".join(str(int(r["grains.count"])) for r in sel)
+        out.append(f"I = {I:g} (N = {ns}):")
+        for q, digits in FINITE_SIZE_KEYS:
+            vals = "; ".join(pm(r, q, digits=digits) for r in sel)
+            conv = converged_from(sel, q) if len(sel) > 1 else None
+            out.append(f"- {q}: {vals}" + (f" (converged within 2 SE from N = {conv})" if conv else ""))
+        rms = [r.get("profile_rms") for r in sel]
+        if all(isinstance(v, float) for v in rms):
+            out.append("- rms deviation of the layer velocity profile from the line (units of gamma_dot Ly): "
+                       + ", ".join(f"{v:.3f}" for v in rms))
+        out.append("")
+    return out
+
+
+TEXTS = {"beta_normal_stress": text_beta_normal_stress, "finite_size": text_finite_size,
+         "sigma_t_shares": text_sigma_t_shares, "rolling_limit": text_rolling_limit,
          "thermal_lag_pe": text_thermal_lag_pe}
 
 
@@ -452,7 +506,7 @@ def main(argv=None):
             rows = read_csv(csv_path)
         done = complete(rows)
         print(f"{name}: {len(done)} complete of {len(rows)} runs -> {csv_path}")
-        if name in FIGURES and done:
+        if FIGURES.get(name) and done:
             FIGURES[name](done, os.path.join(REPORT, name + ".png"))
     write_markdown(names, os.path.join(REPORT, "..", "STUDIES.md"))
     return 0
