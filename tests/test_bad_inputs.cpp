@@ -169,14 +169,65 @@ TEST(BadInputs, HugeCountsAndMagnitudes) {
       {"output interval beyond counting", "output.every_strain = 1e300\n", "output.every_strain",
        "the run could never finish"},
       {"grain mass overflows", "grains.diameter = 1e200\n", "grains.diameter", "out of the floating-point range"},
-      {"stress underflows", "material.youngs_modulus = 5e-324\n", "loading.kappa", "out of the floating-point range"},
-      {"contact time overflows", "material.youngs_modulus = 1e-320\n", "material.youngs_modulus",
-       "gives a Hertz contact time of inf"},
+      // Blamed on the key the config sets, not on the default kappa.
+      {"stress underflows", "material.youngs_modulus = 5e-324\n", "material.youngs_modulus",
+       "out of the floating-point range"},
+      // (A subnormal stress, which made the contact time overflow, is caught first.)
+      {"stress subnormal", "material.youngs_modulus = 1e-320\n", "material.youngs_modulus", "gives sigma_yy = 1e-323"},
       {"contact time underflows",
        "material.density = 1e-300\nmaterial.youngs_modulus = 1e300\nloading.shear_rate = 0.1\n",
        "material.youngs_modulus", "gives a Hertz contact time of 0"},
-      {"shear rate overflows", "material.density = 1e-300\nmaterial.youngs_modulus = 1e300\n",
-       "loading.inertial_number", "gives a shear rate of inf"},
+      {"shear rate overflows", "material.density = 1e-300\nmaterial.youngs_modulus = 1e300\n", "material.density",
+       "gives a shear rate of inf"},
+  });
+}
+
+// Issue 30: derived quantities that overflow, underflow or ask for an
+// endless loop passed `granheat check` and then crashed, hung or produced
+// NaN. Each is refused naming the key the user set.
+TEST(BadInputs, DerivedQuantitiesOutOfRange) {
+  const std::string heat = "thermal.enabled = true\n";
+  expect_rejected({
+      // The cell: its volume ratio, and a dense cell narrower than twice the
+      // neighbour radius (the periodic images would overlap).
+      {"cell volume ratio overflows", "", "cell.aspect", "the cell volume ratio Lx Ly Lz = 1e900 overflows",
+       "cell.aspect=[1e300,1e300,1e300]"},
+      {"cell volume ratio overflows less", "", "cell.aspect", "= 1e360 overflows", "cell.aspect=[1e120,1e120,1e120]"},
+      {"cell volume ratio underflows", "", "cell.aspect", "= 1e-600 underflows", "cell.aspect=[1e-200,1e-200,1e-200]"},
+      {"cell lengths out of range", "", "cell.aspect", "gives a cell length Lx", "cell.aspect=[1e100,1e100,1e-100]"},
+      {"elongated cell too thin", "grains.count = 300\n", "cell.aspect",
+       "shorter along y than twice the neighbour radius", "cell.aspect=[30,1,1]"},
+      {"two grains", "", "grains.count", "use at least 32 grains", "grains.count=2"},
+      {"24 grains", "", "grains.count", "shorter along x than twice the neighbour radius", "grains.count=24"},
+      {"loose cell volume overflows", "grains.count = 100000000\nmaterial.density = 1e-300\n", "grains.diameter",
+       "gives a loose cell volume of inf", "grains.diameter=1e100"},
+      // The explicit thermal sub-steps per step (the count overflowed a
+      // long and became 1: NaN temperatures in a run that ended complete).
+      {"tiny thermal time scale", heat, "thermal.time_scale", "sub-steps per time step", "thermal.time_scale=1e-300"},
+      {"thermal time scale needing 1e12 sub-steps", heat, "thermal.time_scale", "more than 1000000",
+       "thermal.time_scale=1e-12"},
+      {"huge conductivity", heat, "material.conductivity", "material.conductivity 1e+300",
+       "material.conductivity=1e300"},
+      {"tiny heat capacity", heat, "material.heat_capacity", "material.heat_capacity 1e-300",
+       "material.heat_capacity=1e-300"},
+      {"huge ambient coefficient", heat, "thermal.ambient_coefficient", "thermal.ambient_coefficient 1e+300",
+       "thermal.ambient_coefficient=1e300"},
+      {"tiny Young's modulus: a huge time step", heat, "material.youngs_modulus", "sub-steps per time step",
+       "material.youngs_modulus=1e-300"},
+      {"tiny density: a tiny heat capacity", heat, "material.density", "sub-steps per time step",
+       "material.density=1e-300"},
+      {"heat capacity underflows", heat, "thermal.time_scale", "gives a grain heat capacity of 4.941e-324",
+       "thermal.time_scale=5e-324"},
+      // A tiny kappa or density is named, not the strain or the diameter
+      // they make out of range.
+      {"tiny kappa", "", "loading.kappa", "gives a strain per step that makes loading.strain = 6 is",
+       "loading.kappa=1e-300"},
+      {"grain mass underflows", "", "material.density", "give a grain mass of 5.2", "material.density=1e-320"},
+      // The preparation's step counts.
+      {"endless compression bound", "", "preparation.compression_time", "the run could never finish",
+       "preparation.compression_time=1e300"},
+      {"endless relaxation", "", "preparation.relax_time", "the run could never finish",
+       "preparation.relax_time=1e300"},
   });
 }
 

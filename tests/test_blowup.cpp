@@ -5,6 +5,7 @@
 // same checks at every measured step.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string>
 
 #include "granheat/core/error.hpp"
@@ -83,6 +84,55 @@ TEST(BlowUp, EnergyCreatedWithoutWorkIsCaught) {
   const std::string e = error_of(sim);
   expect_contains(e, "the mechanical energy grew by");
   expect_contains(e, "without work at step " + std::to_string(sim.steps()));
+}
+
+// The thermal fields are checked too (issue 30: a NaN temperature ran to the
+// end with status complete).
+Simulation shearing_with_heat(double time_scale = 1.0) {
+  const Packing& p = jammed_packing();
+  Config config = p.config;
+  config.thermal.enabled = true;
+  config.thermal.gradient = {0.0, 1.0, 0.0};
+  config.thermal.time_scale = time_scale;
+  Simulation sim(config, p.particles, p.cell);
+  sim.start_shear();
+  return sim;
+}
+
+TEST(BlowUp, NonFiniteTemperatureIsNamedWithTheStep) {
+  Simulation sim = shearing_with_heat();
+  ASSERT_NO_THROW(sim.step_and_measure());
+  sim.thermal().theta[0] = std::numeric_limits<Real>::quiet_NaN();
+  const std::string e = error_of(sim);
+  expect_contains(e, "non-finite temperature at step " + std::to_string(sim.steps()));
+  expect_contains(e, "grain 0 has theta nan");
+  expect_contains(e, "thermal.time_scale");
+}
+
+TEST(BlowUp, NonFiniteHeatCapacityIsCaught) {
+  Simulation sim = shearing_with_heat();
+  ASSERT_NO_THROW(sim.step_and_measure());
+  sim.thermal().capacity[3] = std::numeric_limits<Real>::infinity();
+  expect_contains(error_of(sim), "heat capacity inf");
+}
+
+// A capacity far below the conductances (a config that bypassed the check,
+// or a network far denser than the check's estimate) asks for more
+// sub-steps than a step may take: an error naming the keys, not an
+// overflowing count (one sub-step of NaN) or a step that takes years.
+TEST(BlowUp, ExplicitSubStepsBeyondTheLimitAreAnError) {
+  for (const double time_scale : {1e-20, 1e-300}) {
+    SCOPED_TRACE(time_scale);
+    Simulation sim = shearing_with_heat(time_scale);
+    try {
+      sim.step();
+      ADD_FAILURE() << "no error";
+    } catch (const NumericalError& e) {
+      expect_contains(e.what(), "sub-steps at the stability bound");
+      expect_contains(e.what(), "more than 1e+06");
+      expect_contains(e.what(), "thermal.time_scale");
+    }
+  }
 }
 
 }  // namespace

@@ -185,14 +185,14 @@ TEST(ConfigParse, TensorModeAndBoundaryValues) {
     thermal.measure_tensor = true
     material.restitution = 1
     material.friction = 0
-    grains.count = 2
+    grains.count = 22
     grains.polydispersity = 0
     loading.kappa = 0.1
     loading.inertial_number = 10
   )");
   EXPECT_TRUE(c.thermal.measure_tensor);
   EXPECT_EQ(c.material.restitution, 1.0);
-  EXPECT_EQ(c.grains.count, 2);
+  EXPECT_EQ(c.grains.count, 22);  // the fewest whose dense cell is twice the neighbour radius
   EXPECT_EQ(c.loading.kappa, 0.1);
   EXPECT_EQ(c.loading.inertial_number, 10.0);
 }
@@ -228,9 +228,10 @@ TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {
   c.material.friction = 1e300;
   c.material.conductivity = 5e-324;  // smallest denormal
   c.grains.diameter = 1.0 / 3.0;
-  c.preparation.compression_time = 1e20;  // integral, needs an exponent
+  c.preparation.compression_time = 1e15;  // integral, needs an exponent
   c.thermal.absolute_tolerance = 1.2345678901234567e-15;
-  c.cell.aspect = {1.0 / 7.0, 2.0, 1e-5};
+  c.cell.aspect = {1.0 / 7.0, 2e-1, 1e-1};  // (with more grains: the dense cell is wide enough)
+  c.grains.count = 100000;
   c.loading.kappa.reset();
   c.loading.normal_stress = std::nextafter(1.0, 2.0);
   c.grains.seed = 9007199254740993u;  // not representable as a double

@@ -397,7 +397,7 @@ Measurement Simulation::step_and_measure(ContactRecorder* recorder) {
   at.max_overlap_ratio = overlap.max_ratio;
   at.overlap_i = overlap.i;
   at.overlap_j = overlap.j;
-  blow_up_.check(m, particles_, cell_, at);
+  blow_up_.check(m, particles_, cell_, at, thermal_.enabled() ? &thermal_.state() : nullptr);
   return m;
 }
 

@@ -24,7 +24,33 @@ std::string vec(const Vec3& v) {
 
 }  // namespace
 
-void BlowUpCheck::check(const Measurement& m, const Particles& p, const LeesEdwardsCell& cell, const Step& step) {
+void BlowUpCheck::check_thermal(const Measurement& m, const ThermalState& s, const Particles& p,
+                                const std::string& at) {
+  const std::string hint =
+      ": the thermal step is likely unstable, or the heat capacities are too small for the conductances "
+      "(thermal.time_scale, material.heat_capacity, material.conductivity, thermal.ambient_coefficient)";
+  for (std::size_t i = 0; i < s.grains; ++i) {
+    bool finite = std::isfinite(s.capacity[i]) && std::isfinite(s.source[i]) && std::isfinite(s.ambient_conductance[i]);
+    for (std::size_t f = 0; f < s.fields(); ++f) finite = finite && std::isfinite(s.theta[f * s.grains + i]);
+    if (finite) continue;
+    std::string message = "non-finite temperature " + at + ": grain " + std::to_string(i) + " has theta";
+    for (std::size_t f = 0; f < s.fields(); ++f) message += " " + num(s.theta[f * s.grains + i]);
+    message += " (field" + std::string(s.fields() > 1 ? "s" : "") + " T = G . x + theta, position " +
+               vec(p.position[i]) + "), heat capacity " + num(s.capacity[i]) + ", source " + num(s.source[i]) +
+               ", ambient conductance " + num(s.ambient_conductance[i]);
+    throw NumericalError(message + hint);
+  }
+  const ThermalMeasurement& t = m.thermal;
+  for (std::size_t f = 0; f < t.fields; ++f) {
+    if (std::isfinite(t.mean_temperature[f]) && t.q_cond[f].allFinite() && t.q_adv[f].allFinite()) continue;
+    throw NumericalError("non-finite heat flux or mean temperature of field " + std::to_string(f) + " " + at +
+                         " (mean temperature " + num(t.mean_temperature[f]) + ", conductive flux " + vec(t.q_cond[f]) +
+                         ", advective flux " + vec(t.q_adv[f]) + ")" + hint);
+  }
+}
+
+void BlowUpCheck::check(const Measurement& m, const Particles& p, const LeesEdwardsCell& cell, const Step& step,
+                        const ThermalState* thermal) {
   const std::string at = "at step " + std::to_string(step.steps) + " (time " + num(step.time) + ")";
   const std::string dt_hint = "the time step (numerics.time_step_fraction) is likely too large";
   if (!std::isfinite(m.kinetic_energy) || !std::isfinite(m.sigma.sum())) {
@@ -45,6 +71,7 @@ void BlowUpCheck::check(const Measurement& m, const Particles& p, const LeesEdwa
                          "): the cell control (cell.mass_factor, cell.damping_ratio) is likely unstable, or " +
                          dt_hint);
   }
+  if (thermal) check_thermal(m, *thermal, p, at);
   // Thermal expansion changes the sizes, hence overlaps and stored energy,
   // outside the dynamics: only the finiteness is checked then.
   if (step.sizes_change) return;

@@ -9,13 +9,16 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
+#include <set>
 #include <string_view>
 #include <system_error>
 #include <utility>
@@ -23,6 +26,7 @@
 #include <toml++/toml.h>
 
 #include "granheat/core/error.hpp"
+#include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
 namespace {
@@ -677,64 +681,222 @@ void check_and_complete(Config& c) {
 // ------------------------------------------------------------------ derived
 
 // Extreme but in-range values (E = 1e-300 with d = 1e200, a strain of 1e300,
-// ...) can make the derived quantities overflow to inf, underflow to 0 or
-// become NaN, or ask for more steps than a run can count or finish. An
-// accepted config gives a run that can start; the error names the key the
-// quantity comes from first.
-constexpr double kMaxRunSteps = 1e15;       // loading.strain / loading.duration
-constexpr double kMaxIntervalSteps = 1e18;  // output intervals (must fit in a long)
+// aspect ratios of 1e300, ...) can make the derived quantities overflow to
+// inf, underflow to 0 or become NaN, or ask for more steps than a run can
+// count or finish. An accepted config gives a run that can start; the error
+// names the key the quantity comes from that the user set (KeyOrigins).
+constexpr double kMaxRunSteps = 1e15;       // loading.strain / loading.duration, preparation.relax_time
+constexpr double kMaxIntervalSteps = 1e18;  // output intervals, the compression's bound (must fit in a long)
+// The densest state a sample reaches (random close packing): the cell is
+// smallest then.
+constexpr double kDenseSolidFraction = 0.64;
+// Contacts per grain in the estimate of the explicit thermal sub-steps.
+constexpr double kTypicalCoordination = 6.0;
 
-bool usable(double x) { return std::isfinite(x) && x > 0; }
+// Which keys the config sets: a derived quantity that is out of range is
+// blamed on the key among its sources that was overridden on the command
+// line, else on one the file sets, else on the first.
+struct KeyOrigins {
+  std::set<std::string, std::less<>> overridden, in_file;
 
-void check_steps(const char* key, double value, double per_step, double limit, const char* unit) {
+  [[nodiscard]] std::string pick(std::initializer_list<std::string_view> keys) const {
+    for (const std::string_view k : keys)
+      if (overridden.contains(k)) return std::string(k);
+    for (const std::string_view k : keys)
+      if (in_file.contains(k)) return std::string(k);
+    return std::string(*keys.begin());
+  }
+};
+
+// Finite, positive and normal (a subnormal value has lost its precision).
+bool usable(double x) { return std::isnormal(x) && x > 0; }
+
+// A derived value for a message, to 4 digits.
+std::string approx(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", x);
+  return buf;
+}
+
+const char* const kRange = " (out of the floating-point range)";
+
+void check_steps(const std::string& key, const std::string& what, double value, double per_step, double limit,
+                 const char* unit) {
   if (value == 0) return;  // nothing to run, or the output is off
   const double steps = value / per_step;
   if (!(steps <= limit)) {
-    throw ConfigError(key, format_number(value) + " is " + format_number(steps) + " steps of " +
+    throw ConfigError(key, what + format_number(value) + " is " + format_number(steps) + " steps of " +
                                format_number(per_step) + " " + unit + ", more than " + format_number(limit) +
                                ": the run could never finish");
   }
 }
 
-void check_derived(const Config& c) {
+// The run's length and output intervals in steps (strain or time per step).
+void check_schedule(const Config& c, const DerivedParameters& d, const KeyOrigins& keys) {
+  const std::string kappa = c.loading.kappa ? "loading.kappa" : "loading.normal_stress";
+  const std::string rate = c.loading.inertial_number ? "loading.inertial_number" : "loading.shear_rate";
+  if (d.shear_rate > 0) {
+    const double per_step = d.shear_rate * d.time_step;
+    // A tiny strain per step comes from the loading or the material, not the strain.
+    const std::string run_key = keys.pick({"loading.strain", kappa, rate, "numerics.time_step_fraction",
+                                           "material.youngs_modulus", "material.density", "grains.diameter"});
+    check_steps(run_key, run_key == "loading.strain" ? "" : "gives a strain per step that makes loading.strain = ",
+                c.loading.strain, per_step, kMaxRunSteps, "strain");
+    check_steps("output.every_strain", "", c.output.every_strain, per_step, kMaxIntervalSteps, "strain");
+    check_steps("output.snapshot_every_strain", "", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps,
+                "strain");
+    check_steps("output.checkpoint_every_strain", "", c.output.checkpoint_every_strain, per_step, kMaxIntervalSteps,
+                "strain");
+  } else {
+    const std::string run_key = keys.pick({"loading.duration", "numerics.time_step_fraction", "material.youngs_modulus",
+                                           kappa, "material.density", "grains.diameter"});
+    check_steps(run_key, run_key == "loading.duration" ? "" : "gives a time step that makes loading.duration = ",
+                c.loading.duration, d.time_step, kMaxRunSteps, "time");
+  }
+  // The preparation's step counts (preparation times are in contact times).
+  const double fraction = c.numerics.time_step_fraction;
+  check_steps("preparation.compression_time", "", c.preparation.compression_time, fraction, kMaxIntervalSteps,
+              "contact times");
+  check_steps("preparation.relax_time", "", c.preparation.relax_time, fraction, kMaxRunSteps, "contact times");
+}
+
+// The periodic cell: the loose start's and the dense state's lengths are
+// finite, and the dense cell is at least twice the neighbour radius
+// (d_max + skin) along every axis (the nearest-image rule of the neighbour
+// list and the contact pass).
+void check_cell(const Config& c, const KeyOrigins& keys) {
+  const auto& a = c.cell.aspect;
+  const double aspect_product = a[0] * a[1] * a[2];
+  if (!usable(aspect_product)) {
+    const double log_product = std::log10(a[0]) + std::log10(a[1]) + std::log10(a[2]);
+    throw ConfigError("cell.aspect", "the cell volume ratio Lx Ly Lz = 1e" + format_number(std::round(log_product)) +
+                                         (log_product > 0 ? " overflows" : " underflows") + kRange +
+                                         ": the aspect is a ratio, give entries near 1");
+  }
+  const double d = c.grains.diameter, p = c.grains.polydispersity;
+  const double d_max = d * (1.0 + p);
+  // Uniform diameters in [d(1-p), d(1+p)]: <d^3> = d^3 (1 + p^2).
+  const double mean_grain_volume = std::numbers::pi / 6.0 * d * d * d * (1.0 + p * p);
+  const double solid = static_cast<double>(c.grains.count) * mean_grain_volume;
+  const std::string size_key = keys.pick({"grains.diameter", "grains.count"});
+  const double loose_volume = solid / c.cell.initial_solid_fraction;
+  if (!usable(loose_volume)) {
+    throw ConfigError(size_key, "gives a loose cell volume of " + approx(loose_volume) + " (grains.count " +
+                                    std::to_string(c.grains.count) + " of diameter " + format_number(d) + ")" + kRange);
+  }
+  const double dense_scale = std::cbrt(solid / kDenseSolidFraction / aspect_product);
+  const double loose_scale = std::cbrt(loose_volume / aspect_product);
+  const double radius = d_max + c.numerics.skin * d;
+  const std::string lengths_key = keys.pick({"cell.aspect", "grains.count", "numerics.skin", "grains.diameter"});
+  for (int k = 0; k < 3; ++k) {
+    const double loose = a[k] * loose_scale, dense = a[k] * dense_scale;
+    const std::string axis(1, "xyz"[k]);
+    if (!usable(loose) || !usable(dense) || !(loose / radius < 1e9)) {
+      throw ConfigError(lengths_key, "gives a cell length L" + axis + " of " + approx(loose) + " (loose) to " +
+                                         approx(dense) + " (dense)" + kRange + " or beyond 1e9 neighbour radii");
+    }
+    if (dense < 2.0 * radius) {
+      // The fewest grains whose dense cell is wide enough along the shortest axis.
+      const double shortest = std::min({a[0], a[1], a[2]});
+      const double needed = aspect_product * std::pow(2.0 * radius / shortest, 3.0) * kDenseSolidFraction;
+      throw ConfigError(
+          lengths_key,
+          "the dense cell (solid fraction about " + format_number(kDenseSolidFraction) + ") would be " +
+              approx(a[0] * dense_scale) + " x " + approx(a[1] * dense_scale) + " x " + approx(a[2] * dense_scale) +
+              ", shorter along " + axis + " than twice the neighbour radius d_max + skin = " + approx(radius) +
+              " (the periodic images would overlap): use at least " +
+              format_number(std::ceil(needed / mean_grain_volume)) + " grains (grains.count) for cell.aspect [" +
+              format_number(a[0]) + ", " + format_number(a[1]) + ", " + format_number(a[2]) +
+              "], a less elongated cell.aspect, or a smaller numerics.skin");
+    }
+  }
+}
+
+// The explicit thermal integrator's sub-steps per thermal step, estimated
+// for a grain of the mean diameter at the target stress: kTypicalCoordination
+// contacts of the Hertz radius a* = d kappa^(1/3) (conductance 2 ks a*) and
+// the ambient exchange h pi d^2, against its capacity m c_p time_scale
+// (the Gershgorin bound of thermal_integrator.hpp). A count beyond
+// kMaxThermalSubsteps would take hours per step.
+void check_thermal(const Config& c, const DerivedParameters& d, const KeyOrigins& keys) {
+  const ThermalConfig& t = c.thermal;
+  if (!t.enabled) return;
+  const double diameter = c.grains.diameter;
+  const double capacity = d.grain_mass * c.material.heat_capacity * t.time_scale;
+  const double contact_radius = diameter * std::cbrt(d.kappa);
+  const double conductance = 2.0 * c.material.conductivity * contact_radius;
+  const double sum_h =
+      kTypicalCoordination * conductance + t.ambient_coefficient * std::numbers::pi * diameter * diameter;
+  const double thermal_dt = d.time_step * static_cast<double>(t.solve_every);
+  const std::string key =
+      keys.pick({"thermal.time_scale", "material.heat_capacity", "material.conductivity", "thermal.ambient_coefficient",
+                 "material.youngs_modulus", "material.density", "thermal.solve_every", "numerics.time_step_fraction"});
+  const std::string values = " (thermal.time_scale " + format_number(t.time_scale) + ", material.heat_capacity " +
+                             format_number(c.material.heat_capacity) + ", material.conductivity " +
+                             format_number(c.material.conductivity) + ", thermal.ambient_coefficient " +
+                             format_number(t.ambient_coefficient) + ")";
+  if (!usable(capacity) || !std::isfinite(sum_h)) {
+    throw ConfigError(key, "gives a grain heat capacity of " + approx(capacity) + " and a conductance sum of " +
+                               approx(sum_h) + values + kRange);
+  }
+  if (t.integrator != "explicit" || sum_h == 0) return;
+  const double stable = capacity / sum_h;
+  const double substeps = t.substeps > 0 ? static_cast<double>(t.substeps) : std::ceil(thermal_dt / (0.9 * stable));
+  if (!(substeps <= kMaxThermalSubsteps)) {
+    throw ConfigError(key, "the explicit thermal step needs about " + approx(substeps) + " sub-steps per time step " +
+                               approx(thermal_dt) + " (stable thermal step C / sum H about " + approx(stable) + values +
+                               "), more than " + format_number(kMaxThermalSubsteps) +
+                               ": raise thermal.time_scale or use thermal.integrator = \"cvode\" or \"steady\"");
+  }
+}
+
+void check_derived(const Config& c, const KeyOrigins& keys) {
   // With restitution 1 the damping ratio is 0 without the (slow) root
   // search; nothing checked here depends on it.
   Config undamped = c;
   undamped.material.restitution = 1.0;
   const DerivedParameters d = derive_parameters(undamped);
-  const std::string range = " (out of the floating-point range)";
+  const std::string kappa = c.loading.kappa ? "loading.kappa" : "loading.normal_stress";
+  const std::string rate = c.loading.inertial_number ? "loading.inertial_number" : "loading.shear_rate";
   if (!usable(d.grain_mass)) {
-    throw ConfigError("grains.diameter", "with material.density = " + format_number(c.material.density) +
-                                             " gives a grain mass of " + format_number(d.grain_mass) + range);
+    throw ConfigError(keys.pick({"material.density", "grains.diameter"}),
+                      "material.density = " + format_number(c.material.density) +
+                          " and grains.diameter = " + format_number(c.grains.diameter) + " give a grain mass of " +
+                          format_number(d.grain_mass) + kRange);
   }
   if (!usable(d.normal_stress) || !usable(d.kappa)) {
-    throw ConfigError(c.loading.kappa ? "loading.kappa" : "loading.normal_stress",
+    throw ConfigError(keys.pick({kappa, "material.youngs_modulus"}),
                       "with material.youngs_modulus = " + format_number(c.material.youngs_modulus) +
                           " gives sigma_yy = " + format_number(d.normal_stress) +
-                          " and kappa = " + format_number(d.kappa) + range);
+                          " and kappa = " + format_number(d.kappa) + kRange);
   }
   if (!std::isfinite(d.shear_rate) || d.shear_rate < 0 || !std::isfinite(d.inertial_number)) {
-    throw ConfigError(c.loading.inertial_number ? "loading.inertial_number" : "loading.shear_rate",
+    throw ConfigError(keys.pick({rate, kappa, "material.density", "grains.diameter"}),
                       "gives a shear rate of " + format_number(d.shear_rate) +
-                          " and I = " + format_number(d.inertial_number) + range);
+                          " and I = " + format_number(d.inertial_number) + kRange);
   }
   if (!usable(d.contact_time) || !usable(d.time_step)) {
-    throw ConfigError("material.youngs_modulus", "with sigma_yy = " + format_number(d.normal_stress) +
-                                                     ", grains.diameter = " + format_number(c.grains.diameter) +
-                                                     " and a grain mass of " + format_number(d.grain_mass) +
-                                                     " gives a Hertz contact time of " + format_number(d.contact_time) +
-                                                     " and a time step of " + format_number(d.time_step) + range);
+    throw ConfigError(keys.pick({"material.youngs_modulus", kappa, "material.density", "grains.diameter",
+                                 "numerics.time_step_fraction"}),
+                      "with sigma_yy = " + format_number(d.normal_stress) +
+                          ", grains.diameter = " + format_number(c.grains.diameter) + " and a grain mass of " +
+                          format_number(d.grain_mass) + " gives a Hertz contact time of " +
+                          format_number(d.contact_time) + " and a time step of " + format_number(d.time_step) + kRange);
   }
-  if (d.shear_rate > 0) {
-    const double per_step = d.shear_rate * d.time_step;
-    check_steps("loading.strain", c.loading.strain, per_step, kMaxRunSteps, "strain");
-    check_steps("output.every_strain", c.output.every_strain, per_step, kMaxIntervalSteps, "strain");
-    check_steps("output.snapshot_every_strain", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps, "strain");
-    check_steps("output.checkpoint_every_strain", c.output.checkpoint_every_strain, per_step, kMaxIntervalSteps,
-                "strain");
-  } else {
-    check_steps("loading.duration", c.loading.duration, d.time_step, kMaxRunSteps, "time");
-  }
+  check_schedule(c, d, keys);
+  check_cell(c, keys);
+  check_thermal(c, d, keys);
+}
+
+// The keys the document sets (after the overrides), and the overridden ones.
+KeyOrigins key_origins(const toml::table& doc, const OverrideNotes& notes) {
+  KeyOrigins keys;
+  for (const auto& [key, note] : notes) keys.overridden.insert(key);
+  for (const auto& [section, node] : doc)
+    if (const toml::table* table = node.as_table())
+      for (const auto& [name, value] : *table)
+        keys.in_file.insert(std::string(section.str()) + "." + std::string(name.str()));
+  return keys;
 }
 
 // ------------------------------------------------------------------ reading
@@ -791,7 +953,7 @@ Config parse_config(const std::string& toml_text, const std::vector<std::string>
   try {
     read_document(doc, config);
     check_and_complete(config);
-    check_derived(config);
+    check_derived(config, key_origins(doc, notes));
   } catch (const ConfigError& e) {
     // Errors about a key set by an override say so.
     const auto note = notes.find(e.key);

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -9,6 +10,16 @@
 #include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
+
+namespace {
+
+std::string format_real(Real x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", x);
+  return buffer;
+}
+
+}  // namespace
 
 void add_advection(const ThermalState& s, const std::vector<Vec3>& advection, std::vector<Real>& rate) {
   if (advection.empty()) return;
@@ -22,13 +33,25 @@ void add_advection(const ThermalState& s, const std::vector<Vec3>& advection, st
 }
 
 long ExplicitThermalIntegrator::substeps(Real stable, Real dt) const {
-  if (fixed_substeps_ == 0)  // automatic sub-cycling at 90% of the Gershgorin bound
-    return std::isfinite(stable) ? std::max(1L, static_cast<long>(std::ceil(dt / (0.9 * stable)))) : 1;
-  if (dt / static_cast<Real>(fixed_substeps_) > stable) {
-    throw NumericalError("explicit thermal step " + std::to_string(dt / static_cast<Real>(fixed_substeps_)) +
-                         " exceeds the stability bound min C/sum H = " + std::to_string(stable) +
-                         " of the current network: set thermal.substeps = 0 (automatic) or >= " +
-                         std::to_string(static_cast<long>(std::ceil(dt / stable))));
+  if (fixed_substeps_ == 0) {  // automatic sub-cycling at 90% of the Gershgorin bound
+    if (!std::isfinite(stable)) return 1;
+    // Counted in double: a tiny bound must not overflow the conversion.
+    const Real n = std::ceil(dt / (0.9 * stable));
+    if (!(n <= kMaxThermalSubsteps)) {
+      throw NumericalError("the explicit thermal step of " + format_real(dt) + " needs " + format_real(n) +
+                           " sub-steps at the stability bound min C/sum H = " + format_real(stable) +
+                           " of the current network, more than " + format_real(kMaxThermalSubsteps) +
+                           ": the heat capacities are too small for the conductances (raise thermal.time_scale "
+                           "or material.heat_capacity, lower material.conductivity or thermal.ambient_coefficient), "
+                           "or use thermal.integrator = \"cvode\" or \"steady\"");
+    }
+    return std::max(1L, static_cast<long>(n));
+  }
+  if (!(dt / static_cast<Real>(fixed_substeps_) <= stable)) {
+    const Real needed = std::ceil(dt / stable);
+    throw NumericalError("explicit thermal step " + format_real(dt / static_cast<Real>(fixed_substeps_)) +
+                         " exceeds the stability bound min C/sum H = " + format_real(stable) +
+                         " of the current network: set thermal.substeps = 0 (automatic) or >= " + format_real(needed));
   }
   return fixed_substeps_;
 }

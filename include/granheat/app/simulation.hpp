@@ -71,7 +71,8 @@ class Simulation {
   // One step whose contact pass is measured; optionally records the contacts.
   // Every measured step also checks the state for a numerical blow-up and
   // throws NumericalError naming the step, the grain(s) and the likely
-  // cause: a non-finite position, velocity or force; an overlap beyond
+  // cause: a non-finite position, velocity or force (with the thermal
+  // model: temperature, heat capacity, source or flux); an overlap beyond
   // max(0.2, 10 dn*/d) of the pair diameter (dn*: the Hertz overlap at the
   // target stress); mechanical energy growing by more than half of the
   // energy turnover without work (measure/blow_up_check.hpp). With

@@ -40,6 +40,12 @@ struct ThermalStats {
 
 class ExplicitThermalIntegrator;
 
+// The most explicit sub-steps one thermal step may take (automatic or
+// thermal.substeps): beyond it a step would take hours. The config check
+// refuses a config that asks for more (scenario/config.cpp), the
+// integrator a network that does.
+inline constexpr double kMaxThermalSubsteps = 1e6;
+
 class ThermalIntegrator {
  public:
   virtual ~ThermalIntegrator() = default;
