@@ -18,6 +18,9 @@
 #include <thread>
 #include <vector>
 
+#include "granheat/core/error.hpp"
+#include "granheat/io/hdf5_file.hpp"
+
 namespace granheat::cli_test {
 
 namespace fs = std::filesystem;
@@ -93,6 +96,15 @@ inline bool flock_held(const fs::path& path) {
 inline bool still_running(pid_t pid) {
   siginfo_t info{};
   return ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == 0;
+}
+
+// The root attribute `status` of an output ("unreadable" if it does not open).
+inline std::string status_of(const fs::path& out) {
+  try {
+    return io::Hdf5File::open_read(out.string()).read_attribute_string("/", "status");
+  } catch (const Error&) {
+    return "unreadable";
+  }
 }
 
 }  // namespace granheat::cli_test

@@ -47,14 +47,6 @@ std::vector<std::string> run_args(const fs::path& out, const std::vector<std::st
   return a;
 }
 
-std::string status_of(const fs::path& out) {
-  try {
-    return io::Hdf5File::open_read(out.string()).read_attribute_string("/", "status");
-  } catch (const Error&) {
-    return "unreadable";
-  }
-}
-
 // The output opens, says complete, and its time series are whole: every
 // series has the rows of `strain`, which grows monotonically.
 void expect_complete_output(const fs::path& out) {

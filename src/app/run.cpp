@@ -14,6 +14,7 @@
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/core/stop_flag.hpp"
 #include "granheat/io/file_lock.hpp"
 #include "granheat/io/output_writer.hpp"
 #include "granheat/scenario/model_from_config.hpp"
@@ -112,8 +113,6 @@ std::string describe(const Config& config) {
 }
 
 namespace {
-
-volatile std::sig_atomic_t g_stop_signal = 0;
 
 extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
 
@@ -271,10 +270,20 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
 }
 
 // Marks the output as failed when the run throws, then rethrows.
+// A stop in the middle of a step (Interrupted) ends the run interrupted,
+// with the last checkpoint (if any) kept.
 template <class F>
-RunSummary guarded(OutputWriter& out, F&& body) {
+RunSummary guarded(OutputWriter& out, std::ostream& log, F&& body) {
   try {
     return body();
+  } catch (const Interrupted& e) {
+    RunSummary summary;
+    summary.interrupted = true;
+    summary.stop_signal = g_stop_signal;
+    out.set_attribute("status", std::string("interrupted"));
+    out.flush();
+    log << e.what() << " in the middle of a step: the run is interrupted, its last checkpoint (if any) kept\n";
+    return summary;
   } catch (const std::exception& e) {
     try {
       out.set_attribute("status", std::string("failed: ") + e.what());
@@ -311,7 +320,7 @@ RunSummary run_simulation(const Config& config, std::ostream& log, const RunOpti
   OutputWriter out(config.output.file, output_header(config, derived));
   out.set_attribute("status", std::string("running"));
   out.flush();
-  return guarded(out, [&] {
+  return guarded(out, log, [&] {
     Simulation sim(config);
     const bool prepared = sim.prepare(
         [&](const char* phase, Real ratio) {
@@ -360,7 +369,7 @@ RunSummary resume_simulation(const std::string& checkpoint, const std::string& o
   OutputWriter out = OutputWriter::reopen(header.output, header.progress.rows, header.progress.snapshots);
   out.set_attribute("status", std::string("running"));
   out.flush();
-  return guarded(out, [&] {
+  return guarded(out, log, [&] {
     Simulation sim = load_checkpoint_simulation(checkpoint, header.config);
     return shear(sim, out, header.progress, header.output, log, wall);
   });

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/stop_flag.hpp"
 
 namespace granheat {
 
@@ -64,6 +65,7 @@ Particles make_loose_packing(const Config& config, LeesEdwardsCell& cell) {
   Particles grains;
   const MaterialConfig& m = config.material;
   for (std::size_t g = 0; g < n; ++g) {
+    if (g % 1024 == 0) throw_if_stop_signalled("while placing the grains of the loose sample");
     const double di = diameters[g];
     bool placed = false;
     for (int attempt = 0; attempt < 100000 && !placed; ++attempt) {

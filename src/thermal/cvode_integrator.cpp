@@ -20,6 +20,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/core/headroom.hpp"
+#include "granheat/core/stop_flag.hpp"
 #include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
@@ -121,6 +122,7 @@ struct CvodeThermalIntegrator::Impl {
   }
 
   static int rhs(realtype /*t*/, N_Vector yv, N_Vector ydot, void* user) {
+    if (stop_signalled()) return -1;  // CVode returns; advance() throws Interrupted
     auto* self = static_cast<Impl*>(user);
     const ThermalState& s = *self->state;
     conduction_rates(s, *self->network, *self->positions, self->rate, N_VGetArrayPointer(yv));
@@ -308,6 +310,7 @@ void CvodeThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& net,
   check(CVodeSetStopTime(m.cvode, dt), "CVodeSetStopTime");
   realtype t = 0.0;
   const int flag = CVode(m.cvode, dt, m.y, &t, CV_NORMAL);
+  if (flag < 0) throw_if_stop_signalled("during a CVODE thermal solve");
   check(flag, "CVode");
   long steps = 0, rhs = 0, jacs = 0, setups = 0, products = 0;
   CVodeGetNumSteps(m.cvode, &steps);

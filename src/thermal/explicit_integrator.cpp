@@ -7,6 +7,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/core/parallel.hpp"
+#include "granheat/core/stop_flag.hpp"
 #include "granheat/thermal/thermal_integrator.hpp"
 
 namespace granheat {
@@ -71,6 +72,7 @@ void ExplicitThermalIntegrator::advance(ThermalState& s, const ThermalNetwork& n
   const long n = substeps(stable, dt);
   const Real h = dt / static_cast<Real>(n);
   for (long k = 0; k < n; ++k) {
+    throw_if_stop_signalled("during the explicit thermal sub-steps");
     conduction_rates(s, net, x, rate_);
     add_advection(s, advection, rate_);
     for (std::size_t i = 0; i < rate_.size(); ++i) s.theta[i] += h * rate_[i];

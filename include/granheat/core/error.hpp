@@ -25,4 +25,11 @@ struct NumericalError : Error {
   using Error::Error;
 };
 
+// A stop (SIGINT / SIGTERM, core/stop_flag.hpp) that arrived in the middle
+// of a step: the state is part-way through it, so the run ends interrupted
+// with its last checkpoint, not a new one.
+struct Interrupted : Error {
+  using Error::Error;
+};
+
 }  // namespace granheat
