@@ -22,6 +22,7 @@
 #include "granheat/core/error.hpp"
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/scenario/config.hpp"
+#include "granheat/scenario/sweep.hpp"
 
 namespace granheat {
 namespace {
@@ -446,6 +447,24 @@ class BadConfigPaths : public ::testing::Test {
   }
   fs::path dir_;
 };
+
+// Issue 30: a sweep's base "." (a directory) read as an empty config, i.e.
+// the defaults, passed validation, and every run then failed.
+TEST_F(BadConfigPaths, SweepBaseThatIsADirectory) {
+  for (const std::string& base : std::vector<std::string>{".", dir_.string()}) {
+    SCOPED_TRACE(base);
+    const std::string sweep =
+        write("sweep.toml", "base = \"" + base + "\"\noutput_dir = \"out\"\n[sweep]\n\"material.friction\" = [0.1]\n");
+    try {
+      load_sweep(sweep);
+      ADD_FAILURE() << "accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key, "base") << e.what();
+      EXPECT_NE(std::string(e.what()).find("is a directory: base must name a config file"), std::string::npos)
+          << e.what();
+    }
+  }
+}
 
 // load_config(path) must throw ConfigError(key, ...) whose message contains
 // every fragment.

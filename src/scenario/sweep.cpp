@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 #include "granheat/core/error.hpp"
 
@@ -143,10 +144,16 @@ Sweep parse_sweep(const std::string& text, const std::string& path) {
       combos.push_back(std::move(idx));
     }
   }
+  // A directory opens as a stream that reads as empty, i.e. as the default
+  // config: refused by name.
+  std::error_code ec;
+  if (fs::is_directory(sw.base, ec))
+    throw ConfigError("base", "'" + sw.base + "' is a directory: base must name a config file (TOML)");
   std::ifstream base_file(sw.base);
   if (!base_file) throw ConfigError("base", "cannot read the base config '" + sw.base + "'");
   std::ostringstream base_text;
   base_text << base_file.rdbuf();
+  if (base_file.bad()) throw ConfigError("base", "cannot read the base config '" + sw.base + "': read error");
   const int width = std::max<int>(3, static_cast<int>(std::to_string(combos.size()).size()));
   for (std::size_t r = 0; r < combos.size(); ++r) {
     SweepRun run;
