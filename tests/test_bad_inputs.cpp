@@ -454,7 +454,10 @@ TEST_F(BadConfigPaths, SweepBaseThatIsADirectory) {
   for (const std::string& base : std::vector<std::string>{".", dir_.string()}) {
     SCOPED_TRACE(base);
     const std::string sweep =
-        write("sweep.toml", "base = \"" + base + "\"\noutput_dir = \"out\"\n[sweep]\n\"material.friction\" = [0.1]\n");
+        // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "literal" + std::string.
+        write("sweep.toml", std::string("base = \"")
+                                .append(base)
+                                .append("\"\noutput_dir = \"out\"\n[sweep]\n\"material.friction\" = [0.1]\n"));
     try {
       load_sweep(sweep);
       ADD_FAILURE() << "accepted";
