@@ -251,7 +251,7 @@ TEST(Restart, BadCheckpointsAreCleanErrors) {
   const fs::path out = scratch("not_a_checkpoint.h5");
   {
     io::Hdf5File f = io::Hdf5File::create(out.string());
-    f.set_attribute("/", "config", std::string("[grains]\ncount = 10\n"));
+    f.set_attribute("/", "config", std::string("[grains]\ncount = 100\n"));
   }
   EXPECT_THROW(read_checkpoint_header(out.string()), IoError);
 }
