@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -69,6 +70,14 @@ herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* out) {
   std::string reason;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &reason);
   H5Eclear2(H5E_DEFAULT);
+  // The file drivers' message lists the call's details; the system's reason
+  // ("No space left on device") is the part a user needs.
+  const std::string marker = "error message = '";
+  if (const std::size_t at = reason.find(marker); at != std::string::npos) {
+    const std::size_t from = at + marker.size(), to = reason.find('\'', from);
+    const std::size_t head = reason.find(':');
+    reason = reason.substr(0, std::min(head, at)) + ": " + reason.substr(from, to - from);
+  }
   throw IoError(what + ": " + (reason.empty() ? "HDF5 error" : reason));
 }
 
@@ -81,7 +90,13 @@ std::string in_file(const std::string& object, const std::string& file) { return
 // - external links are not followed (the link class is unregistered): a file
 //   must not make the reader open other paths, e.g. a FIFO that would block
 //   it forever. granheat never writes external links.
+// - the library does not close files at exit: a file whose close failed
+//   (a full disk) is half torn down, and closing it again there crashes.
+//   Every file is closed by its Hdf5File. (Must come before the library
+//   initializes, so it is the first H5 call.)
 void silence_hdf5() {
+  static const bool no_close_at_exit = H5dont_atexit() >= 0;
+  (void)no_close_at_exit;
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (H5Lis_registered(H5L_TYPE_EXTERNAL) > 0) H5Lunregister(H5L_TYPE_EXTERNAL);
   H5Eclear2(H5E_DEFAULT);
@@ -266,8 +281,27 @@ void require_class(hid_t type, H5T_class_t expected, const std::string& what) {
   }
 }
 
+// Checksummed chunks of at most ~1 MiB (whole rows of dim 0): one chunk for
+// the arrays of a small run, a bounded chunk cache for big ones.
+constexpr std::size_t kChecksumChunkBytes = std::size_t{1} << 20;
+
+// Creation properties of a fixed dataset: default (contiguous), or chunked
+// with the Fletcher-32 filter.
+Handle fixed_layout(const std::vector<std::uint64_t>& shape, Checksum checksum, std::size_t value_bytes,
+                    const std::string& where) {
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (!dcpl.valid()) fail("cannot create the storage properties of " + where);
+  if (checksum == Checksum::none || shape.empty() || product(shape) == 0) return dcpl;
+  std::vector<hsize_t> chunk = to_hsize(shape);
+  const std::uint64_t row_bytes = value_bytes * (product(shape) / shape[0]);
+  chunk[0] = std::clamp<hsize_t>(kChecksumChunkBytes / std::max<std::uint64_t>(1, row_bytes), 1, shape[0]);
+  if (H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0 || H5Pset_fletcher32(dcpl.get()) < 0)
+    fail("cannot set up the checksum of " + where);
+  return dcpl;
+}
+
 void write_fixed(hid_t file, const std::string& file_path, const std::string& path, const void* data, std::size_t size,
-                 const std::vector<std::uint64_t>& shape, hid_t file_type, hid_t mem_type) {
+                 const std::vector<std::uint64_t>& shape, hid_t file_type, hid_t mem_type, Checksum checksum) {
   const std::string where = "dataset " + in_file(path, file_path);
   if (product(shape) != size)
     throw IoError("cannot write " + where + ": shape " + shape_string(to_hsize(shape)) + " does not hold " +
@@ -282,7 +316,8 @@ void write_fixed(hid_t file, const std::string& file_path, const std::string& pa
   // write is issued; h5py then reads e.g. shape (0, 3).
   Handle space = make_space(to_hsize(shape));
   Handle lcpl = intermediate_groups_lcpl();
-  Handle dset(H5Dcreate2(file, path.c_str(), file_type, space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle dcpl = fixed_layout(shape, checksum, H5Tget_size(file_type), where);
+  Handle dset(H5Dcreate2(file, path.c_str(), file_type, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!dset.valid()) fail("cannot create " + where);
   if (size > 0 && H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     fail("cannot write " + where);
@@ -489,21 +524,75 @@ Hdf5File Hdf5File::open_readwrite(const std::string& path) {
 }
 
 Hdf5File::Hdf5File(Hdf5File&& other) noexcept
-    : path_(std::move(other.path_)), file_(std::exchange(other.file_, H5I_INVALID_HID)) {}
+    : path_(std::move(other.path_)), file_(std::exchange(other.file_, H5I_INVALID_HID)),
+      reserved_(std::exchange(other.reserved_, 0)) {}
 
 Hdf5File& Hdf5File::operator=(Hdf5File&& other) noexcept {
   if (this != &other) {
-    if (file_ >= 0) H5Fclose(file_);
+    close_quietly();
     path_ = std::move(other.path_);
     file_ = std::exchange(other.file_, H5I_INVALID_HID);
+    reserved_ = std::exchange(other.reserved_, 0);
   }
   return *this;
 }
 
 // A close error cannot be reported from a destructor; callers that need to
-// know that everything reached the disk call flush() first.
-Hdf5File::~Hdf5File() {
-  if (file_ >= 0) H5Fclose(file_);
+// know that everything reached the disk call close() first.
+Hdf5File::~Hdf5File() { close_quietly(); }
+
+namespace {
+
+// The descriptor of a file opened with the default (sec2) driver, or -1.
+int descriptor_of(hid_t file) {
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || handle == nullptr) {
+    H5Eclear2(H5E_DEFAULT);
+    return -1;
+  }
+  return *static_cast<int*>(handle);
+}
+
+}  // namespace
+
+// The reserve covers the close's own writes; what is left of it is given
+// back afterwards, through a duplicate of the file's descriptor.
+bool Hdf5File::close_keeping_reserve() noexcept {
+  const int fd = reserved_ > 0 ? descriptor_of(file_) : -1;
+  const int kept = fd >= 0 ? ::fcntl(fd, F_DUPFD_CLOEXEC, 0) : -1;
+  const bool closed = H5Fclose(std::exchange(file_, H5I_INVALID_HID)) >= 0;
+  struct stat st {};
+  if (kept >= 0 && ::fstat(kept, &st) == 0)
+    (void)::fallocate(kept, FALLOC_FL_PUNCH_HOLE | FALLOC_FL_KEEP_SIZE, st.st_size, static_cast<off_t>(reserved_));
+  if (kept >= 0) ::close(kept);
+  reserved_ = 0;
+  return closed;
+}
+
+void Hdf5File::close_quietly() noexcept {
+  if (file_ < 0) return;
+  if (!close_keeping_reserve()) H5Eclear2(H5E_DEFAULT);
+}
+
+void Hdf5File::close() {
+  if (file_ < 0) return;
+  flush();
+  if (!close_keeping_reserve()) fail("cannot close HDF5 file '" + path_ + "'");
+}
+
+void Hdf5File::reserve_space(std::uint64_t bytes) {
+  const int fd = descriptor_of(file_);
+  struct stat st {};
+  if (fd < 0 || ::fstat(fd, &st) != 0) return;
+  const auto end = static_cast<std::uint64_t>(st.st_size);
+  if (::fallocate(fd, FALLOC_FL_KEEP_SIZE, static_cast<off_t>(end), static_cast<off_t>(bytes)) == 0) {
+    reserved_ = bytes;
+    return;
+  }
+  const int err = errno;
+  if (err == EOPNOTSUPP || err == ENOSYS || err == EINVAL) return;  // no reserve on this file system
+  throw IoError("no space left for '" + path_ + "': " + std::to_string(bytes) +
+                " bytes could not be reserved ahead of its end for its last writes (" + std::strerror(err) + ")");
 }
 
 bool Hdf5File::exists(const std::string& object_path) const { return object_exists(file_, object_path); }
@@ -609,13 +698,40 @@ std::string Hdf5File::read_attribute_string(const std::string& object_path, cons
 }
 
 void Hdf5File::write_dataset(const std::string& path, std::span<const double> data,
-                             const std::vector<std::uint64_t>& shape) {
-  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+                             const std::vector<std::uint64_t>& shape, Checksum checksum) {
+  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, checksum);
 }
 
 void Hdf5File::write_dataset(const std::string& path, std::span<const std::int64_t> data,
-                             const std::vector<std::uint64_t>& shape) {
-  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_STD_I64LE, H5T_NATIVE_INT64);
+                             const std::vector<std::uint64_t>& shape, Checksum checksum) {
+  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_STD_I64LE, H5T_NATIVE_INT64, checksum);
+}
+
+std::vector<RawExtent> Hdf5File::raw_extents(const std::string& path) const {
+  const std::string where = "dataset " + in_file(path, path_);
+  Handle dset = open_dataset(file_, path_, path);
+  Handle dcpl(H5Dget_create_plist(dset.get()), H5Pclose);
+  if (!dcpl.valid()) fail("cannot read the storage properties of " + where);
+  std::vector<RawExtent> extents_out;
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) {
+    const haddr_t offset = H5Dget_offset(dset.get());
+    if (offset != HADDR_UNDEF) extents_out.push_back({offset, H5Dget_storage_size(dset.get())});
+    return extents_out;
+  }
+  Handle space(H5Dget_space(dset.get()), H5Sclose);
+  hsize_t chunks = 0;
+  if (!space.valid() || H5Dget_num_chunks(dset.get(), space.get(), &chunks) < 0)
+    fail("cannot count the chunks of " + where);
+  for (hsize_t k = 0; k < chunks; ++k) {
+    std::array<hsize_t, H5S_MAX_RANK> origin{};
+    unsigned filter_mask = 0;
+    haddr_t offset = HADDR_UNDEF;
+    hsize_t size = 0;
+    if (H5Dget_chunk_info(dset.get(), space.get(), k, origin.data(), &filter_mask, &offset, &size) < 0)
+      fail("cannot locate the chunks of " + where);
+    extents_out.push_back({offset, size});
+  }
+  return extents_out;
 }
 
 void Hdf5File::append_row(const std::string& path, std::span<const double> row,
@@ -709,6 +825,8 @@ void Hdf5File::remove(const std::string& object_path) {
   if (!object_exists(file_, object_path)) return;
   if (H5Ldelete(file_, object_path.c_str(), H5P_DEFAULT) < 0) fail("cannot remove " + in_file(object_path, path_));
 }
+
+std::uint64_t Hdf5File::size() const { return file_size(file_, "'" + path_ + "'"); }
 
 void Hdf5File::flush() {
   if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush HDF5 file '" + path_ + "'");

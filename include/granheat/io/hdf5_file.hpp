@@ -21,6 +21,16 @@
 
 namespace granheat::io {
 
+// How a fixed dataset is stored: plain (contiguous), or in chunks that carry
+// a Fletcher-32 checksum, so that a changed byte makes reading it an IoError
+// (datasets of zero elements are always plain: there is nothing to check).
+enum class Checksum { none, fletcher32 };
+
+// Where a dataset's raw bytes lie in the file (one extent per chunk).
+struct RawExtent {
+  std::uint64_t offset = 0, size = 0;
+};
+
 class Hdf5File {
  public:
   // Creates or truncates; refuses (IoError, nothing truncated) a file that
@@ -36,6 +46,7 @@ class Hdf5File {
   ~Hdf5File();  // closes the file
 
   const std::string& path() const { return path_; }
+  std::uint64_t size() const;  // bytes, as HDF5 sees the file
 
   // True if a group or dataset lives at object_path. False (no error) when an
   // intermediate group is missing or is not a group.
@@ -69,9 +80,13 @@ class Hdf5File {
   // Fixed-size dataset; intermediate groups are created and an existing
   // dataset at `path` is replaced. The product of `shape` must equal
   // data.size(); shape {} is a scalar, zero extents (e.g. {0, 3}) are allowed.
-  void write_dataset(const std::string& path, std::span<const double> data, const std::vector<std::uint64_t>& shape);
+  void write_dataset(const std::string& path, std::span<const double> data, const std::vector<std::uint64_t>& shape,
+                     Checksum checksum = Checksum::none);
   void write_dataset(const std::string& path, std::span<const std::int64_t> data,
-                     const std::vector<std::uint64_t>& shape);
+                     const std::vector<std::uint64_t>& shape, Checksum checksum = Checksum::none);
+  // The file extents of a dataset's allocated raw data (for tools and tests
+  // that inspect or damage it); empty if nothing was written.
+  std::vector<RawExtent> raw_extents(const std::string& path) const;
 
   // Time series: dataset of shape (T, row_shape...) growing along dim 0. The
   // first call creates it (chunked, unlimited dim 0); later calls must pass
@@ -91,12 +106,26 @@ class Hdf5File {
   // Write everything buffered to disk, so the file is consistent and readable
   // even if the process is killed before closing it.
   void flush();
+  // Flushes and closes the file (IoError if that fails; the file is closed
+  // as far as HDF5 can); later calls do nothing. The destructor closes
+  // without reporting.
+  void close();
+
+  // Allocates `bytes` of disk beyond the file's end without changing its
+  // size, so that the next writes (up to that much growth) and a last
+  // status and close cannot fail for want of space. IoError if the space is
+  // not there (a full disk: stop writing while the file is consistent);
+  // nothing on file systems without fallocate. Released at close.
+  void reserve_space(std::uint64_t bytes);
 
  private:
   Hdf5File(std::string path, std::int64_t file_id) : path_(std::move(path)), file_(file_id) {}
+  void close_quietly() noexcept;
+  bool close_keeping_reserve() noexcept;  // H5Fclose, then the reserve released
 
   std::string path_;
   std::int64_t file_ = -1;  // hid_t; kept as int64 so this header needs no hdf5.h
+  std::uint64_t reserved_ = 0;
 };
 
 }  // namespace granheat::io
