@@ -1,11 +1,13 @@
 #include "granheat/app/checkpoint.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 
 #include "granheat/core/error.hpp"
 #include "granheat/io/file_lock.hpp"
+#include "granheat/scenario/config_hash.hpp"
 
 namespace granheat {
 
@@ -25,15 +27,15 @@ struct Writer {
     std::vector<double> flat;
     flat.reserve(3 * v.size());
     for (const Vec3& x : v) flat.insert(flat.end(), {x.x(), x.y(), x.z()});
-    f.write_dataset(path(name), flat, {static_cast<std::uint64_t>(v.size()), 3});
+    f.write_dataset(path(name), flat, {static_cast<std::uint64_t>(v.size()), 3}, io::Checksum::fletcher32);
   }
   void array(const char* name, const std::vector<Real>& v, std::size_t /*count*/) {
-    f.write_dataset(path(name), v, {static_cast<std::uint64_t>(v.size())});
+    f.write_dataset(path(name), v, {static_cast<std::uint64_t>(v.size())}, io::Checksum::fletcher32);
   }
   template <class Int>
   void array(const char* name, const std::vector<Int>& v, std::size_t /*count*/, std::int64_t /*max*/ = 0) {
     const std::vector<std::int64_t> w(v.begin(), v.end());
-    f.write_dataset(path(name), w, {static_cast<std::uint64_t>(w.size())});
+    f.write_dataset(path(name), w, {static_cast<std::uint64_t>(w.size())}, io::Checksum::fletcher32);
   }
   void scalar(const char* name, const Vec3& v) { array(name, std::vector<Vec3>{v}, 1); }
   void scalar(const char* name, Real x) { f.set_attribute(group, name, x); }
@@ -49,12 +51,26 @@ struct Reader {
 
   [[nodiscard]] std::string path(const char* name) const { return group + "/" + name; }
   [[nodiscard]] Reader sub(const char* name) const { return {f, path(name)}; }
+  // Every restored number is finite: a NaN or infinity in a checkpoint is
+  // damage (a run never checkpoints one), and restoring it would surface
+  // later as a blow-up blamed on the time step.
   [[nodiscard]] std::vector<double> values(const char* name, std::size_t count) const {
     std::vector<double> v = f.read_double(path(name));
     if (v.size() != count)
       throw IoError("checkpoint: " + path(name) + " holds " + std::to_string(v.size()) + " values, expected " +
                     std::to_string(count));
+    for (std::size_t k = 0; k < v.size(); ++k)
+      if (!std::isfinite(v[k]))
+        throw IoError("checkpoint '" + f.path() + "' is corrupt: dataset '" + path(name) +
+                      "' holds the non-finite value " + std::to_string(v[k]) + " at index " + std::to_string(k));
     return v;
+  }
+  [[nodiscard]] double finite_attribute(const char* name) const {
+    const double x = f.read_attribute_double(group, name);
+    if (!std::isfinite(x))
+      throw IoError("checkpoint '" + f.path() + "' is corrupt: attribute '" + name + "' of '" + group +
+                    "' is the non-finite value " + std::to_string(x));
+    return x;
   }
   void array(const char* name, std::vector<Vec3>& v, std::size_t count) const {
     const std::vector<double> a = values(name, 3 * count);
@@ -79,7 +95,7 @@ struct Reader {
     array(name, one, 1);
     v = one[0];
   }
-  void scalar(const char* name, Real& x) const { x = f.read_attribute_double(group, name); }
+  void scalar(const char* name, Real& x) const { x = finite_attribute(name); }
   void scalar(const char* name, long& x) const { x = static_cast<long>(f.read_attribute_int(group, name)); }
   // absent: the value of a checkpoint written before the attribute existed.
   void scalar_or(const char* name, long& x, long absent) const {
@@ -197,6 +213,22 @@ void Simulation::restore_state(const io::Hdf5File& f, const std::string& g) {
   thermal_.recorded(false);  // recomputed from the restored positions when needed
 }
 
+namespace {
+
+// The layout this code writes and reads. 2: checksummed datasets, the
+// config hash, the output's absolute path.
+constexpr std::int64_t kCheckpointFormat = 2;
+
+// The absolute path of the output, so that a restart from another working
+// directory continues the same file.
+std::string absolute_output(const std::string& output) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(output), ec);
+  return ec ? std::filesystem::absolute(output).lexically_normal().string() : p.string();
+}
+
+}  // namespace
+
 std::string checkpoint_path_for(const std::string& output) { return output + ".ckpt.h5"; }
 
 void write_checkpoint(const std::string& checkpoint, const Simulation& sim, const std::string& output,
@@ -206,17 +238,25 @@ void write_checkpoint(const std::string& checkpoint, const Simulation& sim, cons
   // shares it; another process's run on the same output makes this fail).
   // cppcheck-suppress unreadVariable ; held until the checkpoint is in place (RAII)
   const io::FileLock lock = io::FileLock::acquire(io::output_lock_path(output), "output '" + output + "'");
-  {
+  try {
     io::Hdf5File f = io::Hdf5File::create(tmp);
     f.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
+    f.set_attribute("/", "format_version", kCheckpointFormat);
     f.set_attribute("/", "config", config_to_toml(sim.config()));
-    f.set_attribute("/", "output", output);
+    f.set_attribute("/", "config_hash", config_hash(sim.config()));
+    f.set_attribute("/", "output", absolute_output(output));
     f.set_attribute("/", "shear_step", static_cast<std::int64_t>(progress.shear_step));
     f.set_attribute("/", "rows", static_cast<std::int64_t>(progress.rows));
     f.set_attribute("/", "snapshots", static_cast<std::int64_t>(progress.snapshots));
     f.set_attribute("/", "wall_seconds", progress.wall_seconds);
     sim.save_state(f, "/state");
-    f.flush();
+    f.close();
+  } catch (const Error& e) {
+    // (A full disk, say.) The previous checkpoint stays; the partial one
+    // goes, which also gives its space back to the output's last writes.
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw IoError("cannot write the checkpoint '" + checkpoint + "' (the previous one is kept): " + e.what());
   }
   std::error_code ec;
   std::filesystem::rename(tmp, checkpoint, ec);
@@ -225,8 +265,17 @@ void write_checkpoint(const std::string& checkpoint, const Simulation& sim, cons
 
 CheckpointHeader read_checkpoint_header(const std::string& path) {
   const io::Hdf5File f = io::Hdf5File::open_read(path);
+  const std::int64_t format = f.has_attribute("/", "format_version") ? f.read_attribute_int("/", "format_version") : 1;
+  if (format != kCheckpointFormat)
+    throw IoError("checkpoint '" + path + "' has format version " + std::to_string(format) + " (this granheat reads " +
+                  std::to_string(kCheckpointFormat) +
+                  "): it cannot be continued; run again (granheat run ... --overwrite)");
   CheckpointHeader h;
-  h.config = parse_config(f.read_attribute_string("/", "config"), {}, path + ":config");
+  h.config_text = f.read_attribute_string("/", "config");
+  h.config = parse_config(h.config_text, {}, path + ":config");
+  h.config_hash = f.read_attribute_string("/", "config_hash");
+  if (h.config_hash != config_hash(h.config))
+    throw IoError("checkpoint '" + path + "' is corrupt: its config does not match its config_hash");
   h.output = f.read_attribute_string("/", "output");
   h.progress.shear_step = static_cast<long>(f.read_attribute_int("/", "shear_step"));
   h.progress.rows = static_cast<long>(f.read_attribute_int("/", "rows"));
@@ -240,9 +289,15 @@ CheckpointHeader read_checkpoint_header(const std::string& path) {
 
 Simulation load_checkpoint_simulation(const std::string& path, const Config& config) {
   const io::Hdf5File f = io::Hdf5File::open_read(path);
-  Simulation sim(config, read_particles(f, "/state/particles"), read_cell(f, "/state/cell"));
-  sim.restore_state(f, "/state");
-  return sim;
+  try {
+    Simulation sim(config, read_particles(f, "/state/particles"), read_cell(f, "/state/cell"));
+    sim.restore_state(f, "/state");
+    return sim;
+  } catch (const IoError& e) {  // a checksum or finiteness failure, a missing or misshapen dataset
+    const std::string what = e.what();
+    if (what.rfind("checkpoint '", 0) == 0) throw;
+    throw IoError("checkpoint '" + path + "' is corrupt: " + what);
+  }
 }
 
 }  // namespace granheat
