@@ -26,7 +26,9 @@
 #include "granheat/core/parse.hpp"
 #include "granheat/io/file_lock.hpp"
 #include "granheat/io/hdf5_file.hpp"
+#include "granheat/io/output_writer.hpp"
 #include "granheat/measure/steady_state.hpp"
+#include "granheat/scenario/config_hash.hpp"
 
 namespace granheat {
 
@@ -185,7 +187,7 @@ BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_check
   t.from_checkpoint = from_checkpoint;
   t.log_path = log_path(run);
   if (from_checkpoint) {
-    t.args = {exe, "run", "--restart", checkpoint_path_for(out)};
+    t.args = {exe, "run", "--restart", checkpoint_path_for(out), "-o", out};
   } else {
     t.args = {exe, "run", sweep.base, "-o", out};
     if (replace) t.args.emplace_back("--overwrite");
@@ -200,6 +202,63 @@ std::string run_in_use(const std::string& name, const std::string& output, const
   const std::string pid = io::FileLock::owner(lock);
   return "run " + name + ": output '" + output + "' is in use by another process (" +
          (pid.empty() ? "" : "pid " + pid + " ") + "holds the lock '" + lock + "')";
+}
+
+// What --resume does with a run whose files exist: skip it (complete and
+// intact), continue it from its checkpoint, or run it again (why: for the
+// log; empty for a plain rerun of a failed or unfinished run).
+struct ResumeVerdict {
+  enum Action { kSkip, kRestart, kFresh } action = kFresh;
+  std::string why;
+};
+
+long count_attribute(const io::Hdf5File& f, const char* name, long otherwise) {
+  return f.has_attribute("/", name) ? static_cast<long>(f.read_attribute_int("/", name)) : otherwise;
+}
+
+// The output of `run` is checked, not trusted: it must open, hold the
+// planned config, and (complete) every row and snapshot it says it has, or
+// (unfinished) those up to its checkpoint, whose config must be the planned
+// one too.
+ResumeVerdict resume_verdict(const SweepRun& run, const std::string& status, bool has_checkpoint) {
+  const std::string out = run.config.output.file;
+  if (status == "missing") return {};
+  if (status == "unreadable") return {ResumeVerdict::kFresh, "the output does not open"};
+  const std::string planned = config_hash(run.config);
+  try {
+    const io::Hdf5File f = io::Hdf5File::open_read(out);
+    const std::string hash = f.has_attribute("/", "config_hash") ? f.read_attribute_string("/", "config_hash") : "";
+    if (hash != planned) {
+      const std::string stored = f.has_attribute("/", "config") ? f.read_attribute_string("/", "config") : "";
+      const std::vector<std::string> differences = config_differences(stored, config_to_toml(run.config));
+      if (!differences.empty())
+        return {ResumeVerdict::kFresh,
+                "the output is of another config (output -> planned: " + join_differences(differences) + ")"};
+    }
+    if (status == "complete") {
+      const long rows = count_attribute(
+          f, "rows",
+          f.exists("/timeseries/strain") ? static_cast<long>(f.read_double("/timeseries/strain").size()) : 0);
+      const long snapshots = count_attribute(
+          f, "snapshots", f.exists("/snapshots") ? static_cast<long>(f.list_children("/snapshots").size()) : 0);
+      if (const std::string damage = output_damage(f, rows, snapshots, true); !damage.empty())
+        return {ResumeVerdict::kFresh, "the output says complete, but " + damage};
+      return {ResumeVerdict::kSkip, ""};
+    }
+    if (!has_checkpoint || (status != "running" && status != "interrupted")) return {};
+    const std::string checkpoint = checkpoint_path_for(out);
+    const CheckpointHeader header = read_checkpoint_header(checkpoint);
+    if (header.config_hash != planned)
+      return {ResumeVerdict::kFresh,
+              "its checkpoint is of another config (checkpoint -> planned: " +
+                  join_differences(config_differences(header.config_text, config_to_toml(run.config))) + ")"};
+    if (const std::string damage = output_damage(f, header.progress.rows, header.progress.snapshots, false);
+        !damage.empty())
+      return {ResumeVerdict::kFresh, "the output does not hold what its checkpoint says: " + damage};
+    return {ResumeVerdict::kRestart, ""};
+  } catch (const Error& e) {
+    return {ResumeVerdict::kFresh, e.what()};
+  }
 }
 
 }  // namespace
@@ -228,13 +287,19 @@ std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& option
       continue;
     }
     const std::string status = run_status(out);
-    if (options.resume && status == "complete") {
-      ++report.skipped;
-      continue;
-    }
     const bool has_checkpoint = fs::exists(checkpoint_path_for(out));
+    ResumeVerdict verdict;
+    if (options.resume) {
+      verdict = resume_verdict(sweep.runs[r], status, has_checkpoint);
+      if (verdict.action == ResumeVerdict::kSkip) {
+        ++report.skipped;
+        continue;
+      }
+      if (!verdict.why.empty())
+        report.notes.push_back("run " + sweep.runs[r].name + ": " + verdict.why + ": running it again");
+    }
     if ((status != "missing" || has_checkpoint) && !options.resume && !options.overwrite) existing.push_back(out);
-    const bool restart = options.resume && has_checkpoint && (status == "running" || status == "interrupted");
+    const bool restart = verdict.action == ResumeVerdict::kRestart;
     // A fresh run over what is left of an earlier one replaces it: the batch has
     // decided so (--resume: it is not complete; --overwrite).
     tasks.push_back(make_batch_task(sweep, r, restart, exe, options.resume || options.overwrite));
@@ -321,6 +386,7 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
   const io::FileLock lock = lock_batch_output(sweep);
   BatchReport report;
   const std::vector<BatchTask> tasks = plan_batch(sweep, options, report);
+  for (const std::string& note : report.notes) log << "batch: " << note << "\n";
   std::deque<const BatchTask*> queue;
   for (const BatchTask& t : tasks) queue.push_back(&t);
 

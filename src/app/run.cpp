@@ -16,6 +16,7 @@
 #include "granheat/core/error.hpp"
 #include "granheat/io/file_lock.hpp"
 #include "granheat/io/output_writer.hpp"
+#include "granheat/scenario/config_hash.hpp"
 #include "granheat/scenario/model_from_config.hpp"
 namespace granheat {
 
@@ -184,6 +185,8 @@ void finish_shear(Simulation& sim, OutputWriter& out, RunSummary& summary, const
   const double grain_steps = static_cast<double>(summary.shear_steps) * static_cast<double>(sim.particles().size());
   summary.microseconds_per_grain_step = grain_steps > 0 ? 1e6 * shear_wall / grain_steps : 0.0;
   out.set_attribute("wall_seconds", summary.wall_seconds);
+  out.set_attribute("rows", static_cast<std::int64_t>(progress.rows));
+  out.set_attribute("snapshots", static_cast<std::int64_t>(progress.snapshots));
   out.set_attribute("microseconds_per_grain_step", summary.microseconds_per_grain_step);
   if (summary.interrupted) {
     out.set_attribute("status", std::string("interrupted"));
@@ -274,15 +277,43 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
 template <class F>
 RunSummary guarded(OutputWriter& out, F&& body) {
   try {
-    return body();
+    RunSummary summary = body();
+    out.close();  // a last write that fails makes the run fail
+    return summary;
   } catch (const std::exception& e) {
+    // (A full disk too: the space reserved at the last flush takes the
+    // status, and the file is closed here, cleanly, not at exit.)
     try {
       out.set_attribute("status", std::string("failed: ") + e.what());
-      out.flush();
+      out.close();
     } catch (...) {  // NOLINT(bugprone-empty-catch): the original error matters more
     }
     throw;
   }
+}
+
+// The output a restart continues must be the checkpointed run's: it opens
+// and its config is the checkpoint's (its rows and snapshots are checked
+// when it is reopened). Anything else is an IoError; nothing is changed.
+void verify_restart_output(const std::string& checkpoint, const CheckpointHeader& header) {
+  const std::string what = "cannot continue the checkpoint '" + checkpoint + "' into '" + header.output + "'";
+  std::error_code ec;
+  if (!std::filesystem::exists(header.output, ec)) throw IoError(what + ": the output does not exist");
+  std::string hash, config;
+  try {
+    const io::Hdf5File f = io::Hdf5File::open_read(header.output);
+    if (f.has_attribute("/", "config_hash")) hash = f.read_attribute_string("/", "config_hash");
+    if (f.has_attribute("/", "config")) config = f.read_attribute_string("/", "config");
+  } catch (const IoError& e) {
+    throw IoError(what + ": " + e.what());
+  }
+  if (hash.empty())
+    throw IoError(what +
+                  ": the output has no config_hash (not a granheat output, or one written by an older "
+                  "granheat); nothing was changed");
+  if (hash != header.config_hash)
+    throw IoError(what + ": it is the output of another run (config of the checkpoint -> of the output: " +
+                  join_differences(config_differences(header.config_text, config)) + "); nothing was changed");
 }
 
 }  // namespace
@@ -357,13 +388,13 @@ RunSummary resume_simulation(const std::string& checkpoint, const std::string& o
   log << "resuming " << checkpoint << " at shear step " << header.progress.shear_step << " into " << header.output
       << "\n"
       << describe(header.config) << std::flush;
+  verify_restart_output(checkpoint, header);
+  // The whole checkpoint is read (checksums, finite values) before the output is touched.
+  Simulation sim = load_checkpoint_simulation(checkpoint, header.config);
   OutputWriter out = OutputWriter::reopen(header.output, header.progress.rows, header.progress.snapshots);
   out.set_attribute("status", std::string("running"));
   out.flush();
-  return guarded(out, [&] {
-    Simulation sim = load_checkpoint_simulation(checkpoint, header.config);
-    return shear(sim, out, header.progress, header.output, log, wall);
-  });
+  return guarded(out, [&] { return shear(sim, out, header.progress, header.output, log, wall); });
 }
 
 }  // namespace granheat

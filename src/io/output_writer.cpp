@@ -32,6 +32,7 @@ std::vector<double> flatten(const std::vector<Vec3>& v, const std::vector<std::s
 OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h) : file_(io::Hdf5File::create(path)) {
   file_.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
   file_.set_attribute("/", "config", h.config);
+  if (!h.config_hash.empty()) file_.set_attribute("/", "config_hash", h.config_hash);
   file_.set_attribute("/", "kappa", h.kappa);
   file_.set_attribute("/", "inertial_number", h.inertial_number);
   file_.set_attribute("/", "normal_stress", h.normal_stress);
@@ -48,13 +49,83 @@ OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h) : fil
   }
   file_.create_group("/timeseries");
   file_.create_group("/snapshots");
+  flush();
+}
+
+// The least room kept ahead of the file's end; twice the largest growth
+// between two flushes when that is more.
+constexpr std::uint64_t kMinReserveBytes = std::uint64_t{256} * 1024;
+
+void OutputWriter::flush() {
   file_.flush();
+  const std::uint64_t size = file_.size();
+  largest_growth_ = std::max(largest_growth_, size - std::min(size, last_size_));
+  last_size_ = size;
+  file_.reserve_space(std::max(kMinReserveBytes, 2 * largest_growth_));
+}
+
+namespace {
+
+// "" if every dataset under `group` (recursively) reads back, else why not.
+std::string unreadable_in(const io::Hdf5File& f, const std::string& group) {
+  for (const std::string& name : f.list_children(group)) {
+    const std::string path = group + "/" + name;
+    try {
+      (void)f.list_children(path);
+      if (std::string why = unreadable_in(f, path); !why.empty()) return why;
+      continue;
+    } catch (const IoError&) {  // not a group: a dataset
+    }
+    try {
+      (void)f.read_double(path);
+    } catch (const IoError&) {
+      try {
+        (void)f.read_int(path);
+      } catch (const IoError& e) {
+        return e.what();
+      }
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string output_damage(const io::Hdf5File& f, long rows, long snapshots, bool exact) {
+  try {
+    if (!f.exists("/timeseries") || !f.exists("/snapshots"))
+      return "it is not a granheat output (no /timeseries or /snapshots)";
+    const std::vector<std::string> series = f.list_children("/timeseries");
+    if (rows > 0 && std::find(series.begin(), series.end(), "strain") == series.end())
+      return "it has no time series /timeseries/strain, expected " + std::to_string(rows) + " rows";
+    for (const std::string& name : series) {
+      std::vector<std::uint64_t> shape;
+      (void)f.read_double("/timeseries/" + name, &shape);
+      const long held = shape.empty() ? 0 : static_cast<long>(shape[0]);
+      if (held < rows || (exact && held != rows))
+        return "/timeseries/" + name + " has " + std::to_string(held) + " rows, expected " + std::to_string(rows);
+    }
+    const std::vector<std::string> names = f.list_children("/snapshots");
+    for (long k = 0; k < snapshots; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "%06ld", k);
+      if (std::find(names.begin(), names.end(), name) == names.end())
+        return std::string("snapshot /snapshots/") + name + " is missing, expected " + std::to_string(snapshots);
+      if (std::string why = unreadable_in(f, std::string("/snapshots/") + name); !why.empty()) return why;
+    }
+    if (exact && static_cast<long>(names.size()) != snapshots)
+      return "it has " + std::to_string(names.size()) + " snapshots, expected " + std::to_string(snapshots);
+  } catch (const IoError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snapshots) {
   OutputWriter w(io::Hdf5File::open_readwrite(path));
-  if (!w.file_.exists("/timeseries") || !w.file_.exists("/snapshots"))
-    throw IoError("'" + path + "' is not a granheat output (no /timeseries or /snapshots)");
+  if (const std::string damage = output_damage(w.file_, rows, snapshots, false); !damage.empty())
+    throw IoError("output '" + path + "' cannot be continued from its checkpoint (" + std::to_string(rows) + " rows, " +
+                  std::to_string(snapshots) + " snapshots): " + damage);
   for (const std::string& name : w.file_.list_children("/timeseries"))
     w.file_.truncate_rows("/timeseries/" + name, static_cast<std::uint64_t>(rows));
   for (const std::string& name : w.file_.list_children("/snapshots")) {
@@ -63,7 +134,7 @@ OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snaps
     if (end != nullptr && *end == '\0' && index >= snapshots) w.file_.remove("/snapshots/" + name);
   }
   w.snapshots_ = snapshots;
-  w.file_.flush();
+  w.flush();
   return w;
 }
 
@@ -107,7 +178,7 @@ void OutputWriter::append(const Measurement& m) {
   append_scalar("sigma_n2", m.principal_sigma_n.minor);
   append_scalar("beta_sigma_n", m.principal_sigma_n.beta_degrees);
   append_thermal(m.thermal);
-  file_.flush();
+  flush();
 }
 
 void OutputWriter::append_thermal(const ThermalMeasurement& t) {
@@ -211,7 +282,7 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
   file_.set_attribute(g, "Lz", m.lengths.z());
   file_.set_attribute(g, "shear_offset", m.shear_offset);
   ++snapshots_;
-  file_.flush();
+  flush();
 }
 
 }  // namespace granheat

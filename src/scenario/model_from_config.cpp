@@ -1,5 +1,7 @@
 #include "granheat/scenario/model_from_config.hpp"
 
+#include "granheat/scenario/config_hash.hpp"
+
 namespace granheat {
 
 ContactModel contact_model_from(const MaterialConfig& m, Real damping_ratio) {
@@ -30,6 +32,7 @@ std::unique_ptr<ThermalIntegrator> make_thermal_integrator(const ThermalConfig& 
 OutputHeader output_header(const Config& config, const DerivedParameters& d) {
   OutputHeader h;
   h.config = config_to_toml(config);
+  h.config_hash = config_hash(config);
   h.kappa = d.kappa;
   h.inertial_number = d.inertial_number;
   h.normal_stress = d.normal_stress;

@@ -34,6 +34,9 @@ struct BatchOptions {
 struct BatchReport {
   int complete = 0, skipped = 0, failed = 0, interrupted = 0;
   std::vector<std::pair<std::string, std::string>> failures;  // run name, error
+  // --resume: the runs run again because their files are not what the
+  // sweep plans (another config, a damaged output), and why.
+  std::vector<std::string> notes;
 };
 
 // Parses "i/n" (0 <= i < n).
@@ -68,8 +71,10 @@ struct BatchOutcome {
 // replaces an existing output and checkpoint (granheat run --overwrite).
 BatchTask make_batch_task(const Sweep& sweep, std::size_t index, bool from_checkpoint, const std::string& executable,
                           bool replace = false);
-// The tasks of this shard, in sweep order; complete runs skipped with
-// --resume are counted in report.skipped. Throws IoError if another live
+// The tasks of this shard, in sweep order; with --resume, runs whose output
+// is complete, intact and of the planned config are skipped (counted in
+// report.skipped), runs with a checkpoint of the planned config continue from
+// it, and the others run again (why: report.notes). Throws IoError if another live
 // process owns a run's output (its lock is held), ConfigError if outputs
 // exist and neither resume nor overwrite is set.
 std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& options, BatchReport& report);

@@ -3,9 +3,12 @@
 // incrementally and flushed after every row and snapshot, so a killed run
 // leaves a file readable up to its last flush.
 //
-//   /                 attrs granheat_version, config (resolved TOML), and the
-//                     derived parameters (kappa, inertial_number, shear_rate,
-//                     normal_stress, time_step, contact_time, damping_ratio)
+//   /                 attrs granheat_version, config (resolved TOML),
+//                     config_hash (scenario/config_hash.hpp), the derived
+//                     parameters (kappa, inertial_number, shear_rate,
+//                     normal_stress, time_step, contact_time, damping_ratio),
+//                     status, and at the end rows and snapshots (the counts
+//                     written, checked by output_damage)
 //   /timeseries/NAME  one extendable dataset per quantity (T, T x 3, T x 3 x 3)
 //   /snapshots/NNNNNN grains, tensors and contacts at one instant
 // Tensors are stored row-major: element [a][b] is T_ab.
@@ -22,7 +25,8 @@ namespace granheat {
 // The root attributes of a new output, as plain values (from a config:
 // output_header in scenario/model_from_config.hpp).
 struct OutputHeader {
-  std::string config;  // the resolved config as TOML text
+  std::string config;       // the resolved config as TOML text
+  std::string config_hash;  // its identity
   double kappa = 0, inertial_number = 0, normal_stress = 0, shear_rate = 0, time_step = 0, contact_time = 0,
          damping_ratio = 0, grain_mass = 0;
   bool thermal_enabled = false;
@@ -45,8 +49,14 @@ class OutputWriter {
   void write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& contacts,
                       const ThermalState* thermal = nullptr);
   void set_attribute(const std::string& name, double value) { file_.set_attribute("/", name, value); }
+  void set_attribute(const std::string& name, std::int64_t value) { file_.set_attribute("/", name, value); }
   void set_attribute(const std::string& name, const std::string& value) { file_.set_attribute("/", name, value); }
-  void flush() { file_.flush(); }
+  // Writes everything to disk, then reserves room for the next row or
+  // snapshot and a last status (io::Hdf5File::reserve_space): a full disk is
+  // an IoError here, while the file is consistent, not a torn file later.
+  void flush();
+  // Flushes and closes (IoError if that fails).
+  void close() { file_.close(); }
   [[nodiscard]] long snapshots() const { return snapshots_; }
   [[nodiscard]] io::Hdf5File& file() { return file_; }
 
@@ -57,6 +67,14 @@ class OutputWriter {
   explicit OutputWriter(io::Hdf5File file) : file_(std::move(file)) {}
   io::Hdf5File file_;
   long snapshots_ = 0;
+  std::uint64_t last_size_ = 0, largest_growth_ = 0;  // of the file between flushes
 };
+
+// What is wrong with the rows and snapshots of an open output, or "" if
+// nothing: every time series must read back whole with `rows` rows (at least
+// that many if !exact: a run continued from a checkpoint cuts the rest), and
+// the snapshots 0 .. snapshots-1 must be there and read back whole (and no
+// others if exact).
+std::string output_damage(const io::Hdf5File& file, long rows, long snapshots, bool exact);
 
 }  // namespace granheat
