@@ -25,8 +25,10 @@ namespace fs = std::filesystem;
 inline const std::string kDefaultConfig = std::string(GRANHEAT_SOURCE_DIR) + "/configs/default.toml";
 
 // Starts `args` (args[0] is the program) with stdout and stderr into `log`,
-// stdin from /dev/null, in working directory `cwd` (empty: this one).
-inline pid_t start(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {}) {
+// stdin from /dev/null, in working directory `cwd` (empty: this one);
+// `in_child` runs in the child just before the exec (limits, signals).
+inline pid_t start(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {},
+                   const std::function<void()>& in_child = {}) {
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -36,6 +38,7 @@ inline pid_t start(const std::vector<std::string>& args, const fs::path& log, co
     const int in = ::open("/dev/null", O_RDONLY);
     if (fd < 0 || in < 0 || ::dup2(fd, 1) < 0 || ::dup2(fd, 2) < 0 || ::dup2(in, 0) < 0) ::_exit(126);
     if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
+    if (in_child) in_child();
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
@@ -62,9 +65,10 @@ struct Result {
 };
 
 // Runs `args` to its end.
-inline Result run(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {}) {
+inline Result run(const std::vector<std::string>& args, const fs::path& log, const fs::path& cwd = {},
+                  const std::function<void()>& in_child = {}) {
   Result r;
-  r.code = wait_exit_code(start(args, log, cwd));
+  r.code = wait_exit_code(start(args, log, cwd, in_child));
   r.output = read_text(log);
   return r;
 }
