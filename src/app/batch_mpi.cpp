@@ -278,6 +278,7 @@ int MpiBatch::batch_main(const std::string& sweep_path, const std::string& shard
 
   try {
     if (rank_ == 0) {
+      for (const std::string& note : report.notes) log << "batch: " << note << "\n";
       log << "batch " << sweep.path << ": " << sweep.runs.size() << " runs in the sweep, " << tasks.size()
           << " to run in shard " << options.shard_index << "/" << options.shard_count << " (" << report.skipped
           << " complete, skipped), over " << size_ << " MPI ranks, one run each at a time -> " << sweep.output_dir
