@@ -76,7 +76,10 @@ herr_t keep_innermost(unsigned n, const H5E_error2_t* err, void* out) {
   if (const std::size_t at = reason.find(marker); at != std::string::npos) {
     const std::size_t from = at + marker.size(), to = reason.find('\'', from);
     const std::size_t head = reason.find(':');
-    reason = reason.substr(0, std::min(head, at)) + ": " + reason.substr(from, to - from);
+    const std::string system = reason.substr(from, to - from);
+    reason.resize(std::min(head, at));
+    reason += ": ";
+    reason += system;
   }
   throw IoError(what + ": " + (reason.empty() ? "HDF5 error" : reason));
 }
@@ -826,7 +829,7 @@ void Hdf5File::remove(const std::string& object_path) {
   if (H5Ldelete(file_, object_path.c_str(), H5P_DEFAULT) < 0) fail("cannot remove " + in_file(object_path, path_));
 }
 
-std::uint64_t Hdf5File::size() const { return file_size(file_, "'" + path_ + "'"); }
+std::uint64_t Hdf5File::size_bytes() const { return file_size(file_, "'" + path_ + "'"); }
 
 void Hdf5File::flush() {
   if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush HDF5 file '" + path_ + "'");

@@ -58,7 +58,7 @@ constexpr std::uint64_t kMinReserveBytes = std::uint64_t{256} * 1024;
 
 void OutputWriter::flush() {
   file_.flush();
-  const std::uint64_t size = file_.size();
+  const std::uint64_t size = file_.size_bytes();
   largest_growth_ = std::max(largest_growth_, size - std::min(size, last_size_));
   last_size_ = size;
   file_.reserve_space(std::max(kMinReserveBytes, 2 * largest_growth_));
@@ -69,7 +69,9 @@ namespace {
 // "" if every dataset under `group` (recursively) reads back, else why not.
 std::string unreadable_in(const io::Hdf5File& f, const std::string& group) {
   for (const std::string& name : f.list_children(group)) {
-    const std::string path = group + "/" + name;
+    std::string path = group;
+    path += "/";
+    path += name;
     try {
       (void)f.list_children(path);
       if (std::string why = unreadable_in(f, path); !why.empty()) return why;

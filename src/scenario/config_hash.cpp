@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include <toml++/toml.h>
 
@@ -37,7 +38,7 @@ void flatten(const toml::table& table, const std::string& prefix, std::map<std::
     }
     if (const auto* x = node.as_floating_point()) {  // shortest text that reads back: 0.4, not 0.40000000000000002
       char text[32];
-      const auto end = std::to_chars(text, text + sizeof text, x->get()).ptr;
+      auto* const end = std::to_chars(text, text + sizeof text, x->get()).ptr;
       out[name] = std::string(text, end);
       continue;
     }
@@ -85,7 +86,13 @@ std::vector<std::string> config_differences(const std::string& a_toml, const std
     const auto ia = a.find(key), ib = b.find(key);
     const std::string va = ia == a.end() ? "(absent)" : ia->second, vb = ib == b.end() ? "(absent)" : ib->second;
     if (va == vb) continue;
-    if (++differing <= max_keys) out.push_back(key + ": " + va + " -> " + vb);
+    if (++differing > max_keys) continue;
+    std::string line = key;
+    line += ": ";
+    line += va;
+    line += " -> ";
+    line += vb;
+    out.push_back(std::move(line));
   }
   if (differing > max_keys) out.push_back("... and " + std::to_string(differing - max_keys) + " more");
   return out;

@@ -46,7 +46,7 @@ class Hdf5File {
   ~Hdf5File();  // closes the file
 
   const std::string& path() const { return path_; }
-  std::uint64_t size() const;  // bytes, as HDF5 sees the file
+  std::uint64_t size_bytes() const;  // of the file, as HDF5 sees it
 
   // True if a group or dataset lives at object_path. False (no error) when an
   // intermediate group is missing or is not a group.
