@@ -313,6 +313,9 @@ if(GRANHEAT_FUZZ)
   add_library(granheat_fuzz_subject STATIC
     ${PROJECT_SOURCE_DIR}/src/scenario/config.cpp
     ${PROJECT_SOURCE_DIR}/src/scenario/derived.cpp
+    ${PROJECT_SOURCE_DIR}/src/scenario/packing_file.cpp
+    ${PROJECT_SOURCE_DIR}/src/io/lammps_data.cpp
+    ${PROJECT_SOURCE_DIR}/src/state/particles.cpp
     ${PROJECT_SOURCE_DIR}/src/contact/restitution.cpp
     ${PROJECT_SOURCE_DIR}/src/io/hdf5_file.cpp)
   granheat_library_settings(granheat_fuzz_subject)

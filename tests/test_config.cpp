@@ -215,10 +215,12 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
   }
   for (const std::string& key : config_keys()) {
     const std::string name = key.substr(key.find('.') + 1);
-    const bool unset_optional = name == "normal_stress" || name == "shear_rate";
+    // (data_file and max_overlap are written only for a run from a data file)
+    const bool unset_optional =
+        name == "normal_stress" || name == "shear_rate" || name == "data_file" || name == "max_overlap";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 64u);
+  EXPECT_EQ(config_keys().size(), 66u);
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {

@@ -12,12 +12,13 @@
 #include "granheat/core/permute.hpp"
 #include "granheat/measure/temperature_profile.hpp"
 #include "granheat/scenario/model_from_config.hpp"
+#include "granheat/scenario/packing_file.hpp"
 #include "granheat/scenario/sample.hpp"
 
 namespace granheat {
 
 Simulation::Simulation(const Config& config) : config_(config), derived_(derive_parameters(config)) {
-  particles_ = make_loose_packing(config_, cell_);
+  particles_ = config_.grains.data_file.empty() ? make_loose_packing(config_, cell_) : load_packing(config_, cell_);
   init();
 }
 

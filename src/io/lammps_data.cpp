@@ -18,6 +18,7 @@
 #include <system_error>
 
 #include "granheat/core/error.hpp"
+#include "granheat/io/atomic_file.hpp"
 
 namespace granheat {
 
@@ -431,11 +432,13 @@ LammpsData Parser::finish() {
   Particles& p = out.particles;
   out.lammps_id.reserve(order.size());
   out.type.reserve(order.size());
+  out.line.reserve(order.size());
   for (std::size_t k : order) {
     const AtomRow& a = atoms_rows_[k];
     p.add(a.x - lo, a.diameter, a.density, options_.conductivity, options_.heat_capacity);
     out.lammps_id.push_back(a.id);
     out.type.push_back(a.type);
+    out.line.push_back(a.line);
   }
 
   if (seen_velocities_) {
@@ -472,46 +475,81 @@ LammpsData read_lammps_data(const std::string& path, const LammpsDataOptions& op
   return parse_lammps_data(in, path, options);
 }
 
+namespace {
+
+// The shear offset as LAMMPS's xy tilt, in [-Lx/2, Lx/2] (the offset is
+// defined modulo Lx).
+Real lammps_tilt(const LeesEdwardsCell& cell) {
+  const Real lx = cell.lengths().x();
+  return cell.shear_offset() - lx * std::round(cell.shear_offset() / lx);
+}
+
+// The same grain's image inside LAMMPS's parallelepiped: x shifted by
+// whole Lx so that x - xy y / Ly is in [0, Lx).
+Vec3 in_tilted_box(const Vec3& x, const Vec3& L, Real xy) {
+  Vec3 out = x;
+  out.x() -= L.x() * std::floor((x.x() - xy * x.y() / L.y()) / L.x());
+  return out;
+}
+
+// LAMMPS atom ids: granheat id + 1 (the grain's identity, whatever its index).
+long long atom_id(const Particles& p, std::size_t i) {
+  return (i < p.id.size() ? static_cast<long long>(p.id[i]) : static_cast<long long>(i)) + 1;
+}
+
+}  // namespace
+
 void write_lammps_data(const std::string& path, const Particles& p, const LeesEdwardsCell& cell,
                        const std::string& title) {
-  struct Closer {
-    void operator()(std::FILE* f) const {
-      if (f) std::fclose(f);
-    }
-  };
-  std::unique_ptr<std::FILE, Closer> f(std::fopen(path.c_str(), "w"));
-  if (!f) throw IoError(path + ": cannot create: " + std::strerror(errno));
+  io::AtomicFile file(path);
+  std::FILE* f = file.get();
   const Vec3& L = cell.lengths();
   std::string t = title;
   std::replace(t.begin(), t.end(), '\n', ' ');
-  std::fprintf(f.get(), "%s\n\n%zu atoms\n1 atom types\n\n", t.c_str(), p.size());
-  std::fprintf(f.get(), "0 %.17g xlo xhi\n0 %.17g ylo yhi\n0 %.17g zlo zhi\n", L.x(), L.y(), L.z());
-  // LAMMPS wants |xy| <= Lx / 2; the offset is defined modulo Lx. No tilt
-  // line for a zero offset, so that LIGGGHTS (broken triclinic) can read it.
-  Real s = cell.shear_offset();
-  if (s > 0.5 * L.x()) s -= L.x();
-  if (s != 0.0) std::fprintf(f.get(), "%.17g 0 0 xy xz yz\n", s);
-  std::fprintf(f.get(), "\nAtoms # sphere\n\n");
-  // LAMMPS atom ids: granheat id + 1 (the grain's identity, whatever its index).
-  auto atom_id = [&](std::size_t i) {
-    return static_cast<long long>(i < p.id.size() ? static_cast<long long>(p.id[i]) : static_cast<long long>(i)) + 1;
-  };
+  std::fprintf(f, "%s\n\n%zu atoms\n1 atom types\n\n", t.c_str(), p.size());
+  std::fprintf(f, "0 %.17g xlo xhi\n0 %.17g ylo yhi\n0 %.17g zlo zhi\n", L.x(), L.y(), L.z());
+  // No tilt line for a zero offset, so that LIGGGHTS (broken triclinic) can read it.
+  const Real xy = lammps_tilt(cell);
+  if (xy != 0.0) std::fprintf(f, "%.17g 0 0 xy xz yz\n", xy);
+  std::fprintf(f, "\nAtoms # sphere\n\n");
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Real d = p.diameter[i];
     const Real density = p.mass[i] / (std::numbers::pi * d * d * d / 6.0);
-    const Vec3& x = p.position[i];
-    std::fprintf(f.get(), "%lld 1 %.17g %.17g %.17g %.17g %.17g 0 0 0\n", atom_id(i), d, density, x.x(), x.y(), x.z());
+    const Vec3 x = in_tilted_box(p.position[i], L, xy);
+    std::fprintf(f, "%lld 1 %.17g %.17g %.17g %.17g %.17g 0 0 0\n", atom_id(p, i), d, density, x.x(), x.y(), x.z());
   }
-  std::fprintf(f.get(), "\nVelocities\n\n");
+  std::fprintf(f, "\nVelocities\n\n");
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& v = p.velocity[i];
     const Vec3& w = p.angular_velocity[i];
-    std::fprintf(f.get(), "%lld %.17g %.17g %.17g %.17g %.17g %.17g\n", atom_id(i), v.x(), v.y(), v.z(), w.x(), w.y(),
+    std::fprintf(f, "%lld %.17g %.17g %.17g %.17g %.17g %.17g\n", atom_id(p, i), v.x(), v.y(), v.z(), w.x(), w.y(),
                  w.z());
   }
-  if (std::ferror(f.get())) throw IoError(path + ": write error");
-  std::FILE* raw = f.release();
-  if (std::fclose(raw) != 0) throw IoError(path + ": write error on close: " + std::strerror(errno));
+  file.commit();
+}
+
+void write_lammps_dump(const std::string& path, const std::vector<DumpFrame>& frames) {
+  io::AtomicFile file(path);
+  std::FILE* f = file.get();
+  for (const DumpFrame& frame : frames) {
+    const Particles& p = *frame.particles;
+    const Vec3& L = frame.cell.lengths();
+    const Real xy = lammps_tilt(frame.cell);
+    std::fprintf(f, "ITEM: TIMESTEP\n%ld\nITEM: NUMBER OF ATOMS\n%zu\n", frame.timestep, p.size());
+    // Triclinic bounds: the bounding box of the parallelepiped, then the tilt.
+    std::fprintf(f, "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n0 %.17g 0\n0 %.17g 0\n",
+                 std::min<Real>(0.0, xy), L.x() + std::max<Real>(0.0, xy), xy, L.y(), L.z());
+    std::fprintf(f, "ITEM: ATOMS id type x y z vx vy vz radius omegax omegay omegaz temperature\n");
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 x = in_tilted_box(p.position[i], L, xy);
+      const Vec3& v = p.velocity[i];
+      const Vec3& w = p.angular_velocity[i];
+      const Real temperature = i < frame.temperature.size() ? frame.temperature[i] : 0.0;
+      std::fprintf(f, "%lld 1 %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", atom_id(p, i),
+                   x.x(), x.y(), x.z(), v.x(), v.y(), v.z(), 0.5 * p.diameter[i], w.x(), w.y(), w.z(), temperature);
+    }
+  }
+  file.commit();
 }
 
 }  // namespace granheat

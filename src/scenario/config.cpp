@@ -23,6 +23,7 @@
 #include <toml++/toml.h>
 
 #include "granheat/core/error.hpp"
+#include "granheat/scenario/packing_file.hpp"
 
 namespace granheat {
 namespace {
@@ -313,6 +314,19 @@ Field vec3(std::string_view section, std::string_view name, Get get, Range range
           }};
 }
 
+// A key written back only when grains.data_file is set, so that the resolved
+// config of a run from a generated packing reads as before.
+Field with_data_file(Field f) {
+  auto write = std::move(f.write);
+  f.write = [write](const Config& c) -> std::optional<std::string> {
+    if (c.grains.data_file.empty()) return std::nullopt;
+    return write(c);
+  };
+  return f;
+}
+
+std::optional<std::string> any_string(const std::string&) { return std::nullopt; }
+
 // Section name, key name and member accessor from one spelling, so that they
 // cannot disagree.
 #define GH_FIELD(sec, name) \
@@ -340,6 +354,8 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(grains, diameter), positive),
       real(GH_FIELD(grains, polydispersity), closed_open(0, 1)),
       integer(GH_FIELD(grains, seed), non_negative),
+      with_data_file(string(GH_FIELD(grains, data_file), any_string)),
+      with_data_file(real(GH_FIELD(grains, max_overlap), open_closed(0, 1))),
 
       optional_real(GH_FIELD(loading, kappa), open_closed(0, 0.1)),
       optional_real(GH_FIELD(loading, normal_stress), positive),
@@ -765,6 +781,44 @@ void read_document(const toml::table& doc, Config& config) {
   }
 }
 
+// ------------------------------------------------------------ data file
+
+bool given(const toml::table& doc, std::string_view section, std::string_view name) {
+  const toml::node* node = doc.get(section);
+  const toml::table* table = node != nullptr ? node->as_table() : nullptr;
+  return table != nullptr && table->contains(name);
+}
+
+// grains.data_file relative to `base_dir`; grains.count, and unless given
+// grains.diameter and material.density, from the file. When all three are
+// given (a resolved config, e.g. a checkpoint's) the file is not read here:
+// the run checks the count when it loads the packing.
+void complete_from_data_file(Config& c, const toml::table& doc, const std::string& base_dir) {
+  std::string& file = c.grains.data_file;
+  if (file.empty()) return;
+  namespace fs = std::filesystem;
+  if (!base_dir.empty() && fs::path(file).is_relative()) file = (fs::path(base_dir) / file).lexically_normal().string();
+  const bool count = given(doc, "grains", "count"), diameter = given(doc, "grains", "diameter"),
+             density = given(doc, "material", "density");
+  if (count && diameter && density) return;
+  const LammpsData data = read_packing_file(file, c.material, c.grains.max_overlap);
+  const Particles& p = data.particles;
+  const auto n = static_cast<std::int64_t>(p.size());
+  if (n < 2) throw ConfigError("grains.data_file", "'" + file + "' has " + std::to_string(n) + " atom: a run needs 2");
+  if (count && c.grains.count != n)
+    throw ConfigError("grains.count", "= " + std::to_string(c.grains.count) + " contradicts the " + std::to_string(n) +
+                                          " atoms of grains.data_file '" + file +
+                                          "': leave grains.count out, the file sets it");
+  c.grains.count = n;
+  double diameters = 0, volume = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    diameters += p.diameter[i];
+    volume += std::numbers::pi * p.diameter[i] * p.diameter[i] * p.diameter[i] / 6.0;
+  }
+  if (!diameter) c.grains.diameter = diameters / static_cast<double>(n);
+  if (!density) c.material.density = p.total_mass() / volume;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------- public
@@ -775,8 +829,8 @@ std::vector<std::string> config_keys() {
   return keys;
 }
 
-Config parse_config(const std::string& toml_text, const std::vector<std::string>& overrides,
-                    const std::string& source) {
+Config parse_config(const std::string& toml_text, const std::vector<std::string>& overrides, const std::string& source,
+                    const std::string& base_dir) {
   toml::table doc;
   try {
     doc = toml::parse(std::string_view(toml_text), std::string_view(source));
@@ -790,6 +844,7 @@ Config parse_config(const std::string& toml_text, const std::vector<std::string>
   Config config;
   try {
     read_document(doc, config);
+    complete_from_data_file(config, doc, base_dir);
     check_and_complete(config);
     check_derived(config);
   } catch (const ConfigError& e) {
@@ -820,7 +875,7 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     }
   }
   if (in.bad()) throw ConfigError("file", "cannot read '" + path + "': read error");
-  return parse_config(text, overrides, path);
+  return parse_config(text, overrides, path, std::filesystem::path(path).parent_path().string());
 }
 
 ThermalIntegratorKind thermal_integrator_kind(const std::string& name) {

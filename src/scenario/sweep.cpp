@@ -160,7 +160,7 @@ Sweep parse_sweep(const std::string& text, const std::string& path) {
       run.name.append("_").append(name_part(sw.swept_keys[k], v));  // not "_" + ...: GCC 12 -Wrestrict false positive
     }
     try {
-      run.config = parse_config(base_text.str(), run.overrides, sw.base);
+      run.config = parse_config(base_text.str(), run.overrides, sw.base, fs::path(sw.base).parent_path().string());
     } catch (const ConfigError& e) {
       const std::string prefix = "config error: " + e.key + ": ";
       std::string why = e.what();

@@ -55,6 +55,7 @@ struct LammpsData {
   std::int64_t atom_types = 0;
   std::vector<std::int64_t> lammps_id;  // LAMMPS id of each grain (increasing)
   std::vector<int> type;                // LAMMPS atom type of each grain
+  std::vector<long> line;               // line of each grain's row in the Atoms section (for messages)
   bool has_velocities = false;
   bool triclinic = false;  // the file had a tilt line
 };
@@ -65,10 +66,26 @@ LammpsData read_lammps_data(const std::string& path, const LammpsDataOptions& op
 LammpsData parse_lammps_data(std::istream& in, const std::string& source, const LammpsDataOptions& options = {});
 
 // Writes grains and cell as a LAMMPS data file (atom style sphere, box from
-// 0, tilt line xy = shear offset, Velocities section), which LAMMPS,
-// LIGGGHTS (for a zero offset) and read_lammps_data read back. Used to cache
-// packings prepared by granheat. Throws IoError if the file cannot be written.
+// 0, tilt line xy = shear offset wrapped into [-Lx/2, Lx/2], positions
+// shifted by whole Lx into the tilted box, Velocities section), which
+// LAMMPS, LIGGGHTS (for a zero offset) and read_lammps_data read back.
+// Written to PATH.tmp and renamed when complete; IoError if it cannot be.
 void write_lammps_data(const std::string& path, const Particles& particles, const LeesEdwardsCell& cell,
                        const std::string& title = "granheat packing");
+
+// One frame of a LAMMPS text dump: the grains, the cell, and a temperature
+// per grain (index order of `particles`; empty: 0).
+struct DumpFrame {
+  long timestep = 0;
+  const Particles* particles = nullptr;
+  LeesEdwardsCell cell;
+  std::vector<Real> temperature;
+};
+
+// Writes the frames as a LAMMPS dump (as OVITO, ParaView and read_dump read
+// it): triclinic "ITEM: BOX BOUNDS xy xz yz pp pp pp" whose xy is the shear
+// offset, columns id type x y z vx vy vz radius omegax omegay omegaz
+// temperature. Written to PATH.tmp and renamed when complete.
+void write_lammps_dump(const std::string& path, const std::vector<DumpFrame>& frames);
 
 }  // namespace granheat

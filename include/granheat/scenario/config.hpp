@@ -34,6 +34,12 @@ struct GrainsConfig {
   double diameter = 1.0;        // mean diameter d
   double polydispersity = 0.2;  // diameters uniform in [d(1-p), d(1+p)]
   std::uint64_t seed = 1;
+  // Start from this LAMMPS data file (atom style sphere or granular; a path
+  // relative to the config file) instead of a generated loose packing:
+  // count, and unless given diameter (the reference length) and
+  // material.density, come from the file (scenario/packing_file.hpp).
+  std::string data_file;
+  double max_overlap = 0.1;  // data_file: largest overlap accepted, as a fraction of the pair diameter
 };
 
 struct LoadingConfig {
@@ -138,8 +144,10 @@ struct DerivedParameters {
 
 // Parse TOML text. `overrides` are "section.key=value" strings (value in TOML
 // syntax), applied before validation. `source` names the text in messages.
+// A relative grains.data_file is taken relative to `base_dir` (load_config:
+// the config file's folder; empty: the working directory).
 Config parse_config(const std::string& toml_text, const std::vector<std::string>& overrides = {},
-                    const std::string& source = "<config>");
+                    const std::string& source = "<config>", const std::string& base_dir = "");
 Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
 // The fully resolved config (defaults filled) as TOML text; parse_config of it
 // returns an equal Config.
