@@ -1,4 +1,4 @@
-// granheat command line: run (fresh or --restart), check.
+// granheat command line: run (fresh or --restart), check, batch, export.
 // Exit codes: 0 done, 1 batch with failed runs, 2 bad input (usage errors included) or numerical failure,
 // 3 unexpected error, 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
 #include <CLI/CLI.hpp>
@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "granheat/app/batch.hpp"
+#include "granheat/app/export.hpp"
 #ifdef GRANHEAT_HAVE_MPI
 #include "granheat/app/batch_mpi.hpp"
 #endif
@@ -78,6 +79,21 @@ int granheat_main(int argc, char** argv) {
   batch->add_flag("--overwrite", batch_options.overwrite, "rerun runs whose outputs exist")->excludes(resume);
   batch->add_flag("--summary-only", summary_only, "only (re)write summary.csv / summary.h5 from the outputs");
 
+  // export: snapshots of an output as LAMMPS files.
+  granheat::ExportOptions export_options;
+  std::string export_format, export_snapshot;
+  auto* export_command = app.add_subcommand("export", "write snapshots of an output as a LAMMPS dump or data file");
+  export_command->add_option("output", export_options.input, "granheat output (HDF5)")->required();
+  export_command
+      ->add_option("--format", export_format, "lammps-dump (OVITO, ParaView) | lammps-data (LAMMPS read_data)")
+      ->required();
+  auto* export_one = export_command->add_option("--snapshot", export_snapshot, "snapshot number N (default: the last)");
+  export_command
+      ->add_flag("--all", export_options.all,
+                 "every snapshot: a dump of all frames, or a data file each (FILE.NNNNNN.data)")
+      ->excludes(export_one);
+  export_command->add_option("-o,--output", export_options.output, "file to write (default: OUT.dump / OUT.data)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -108,6 +124,13 @@ int granheat_main(int argc, char** argv) {
       granheat::write_batch_summary(sweep, std::cerr);
       if (granheat::stop_requested()) return 128 + SIGTERM;
       return report.failed > 0 ? 1 : 0;
+    }
+    if (*export_command) {
+      export_options.format = granheat::export_format(export_format);
+      if (!export_snapshot.empty())
+        export_options.snapshot = granheat::parse_integer<long>(export_snapshot, 0, 999999, "--snapshot");
+      granheat::export_snapshots(export_options, std::cerr);
+      return 0;
     }
     if (*run && !restart.empty()) {
       const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr);
