@@ -53,6 +53,7 @@ int granheat_main(int argc, char** argv) {
   granheat::RunOptions run_options;
   auto* run_overwrite = run->add_flag("--overwrite", run_options.overwrite,
                                       "replace an existing output (and remove its checkpoint OUT.h5.ckpt.h5)");
+  run->add_flag("-q,--quiet", run_options.quiet, "no progress lines");
   run->add_option("--restart", restart,
                   "continue the run stored in this checkpoint (OUT.h5.ckpt.h5) into its output, or into -o")
       ->excludes(run_config)
@@ -133,7 +134,7 @@ int granheat_main(int argc, char** argv) {
       return 0;
     }
     if (*run && !restart.empty()) {
-      const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr);
+      const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr, run_options);
       return s.interrupted ? 128 + s.stop_signal : 0;
     }
     granheat::Config config = granheat::load_config(config_path, overrides);

@@ -178,7 +178,7 @@ class StopOnText : public std::stringbuf {
 TEST(Restart, StopDuringThePreparationEndsTheRunThere) {
   const fs::path out = scratch("stopped_in_preparation.h5");
   clear_stop_request();
-  StopOnText buffer("compression: stress");  // the first progress line of the preparation
+  StopOnText buffer("compression ");  // the first progress line of the preparation
   std::ostream log(&buffer);
   const RunSummary s = run_simulation(small_config(out), log);
   clear_stop_request();

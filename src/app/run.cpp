@@ -8,10 +8,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <sstream>
 
 #include "granheat/app/checkpoint.hpp"
+#include "granheat/app/progress.hpp"
 #include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/io/file_lock.hpp"
@@ -144,18 +146,6 @@ struct RunSchedule {
   }
 };
 
-// The progress line of a measured step (rate: steps per second).
-std::string progress_line(const Measurement& m, bool sheared, bool tty, double target, double rate) {
-  std::string heat;
-  if (m.thermal.tensor)
-    heat = format("  k_direct_yy %.5g", m.thermal.k_direct(1, 1));
-  else if (m.thermal.fields > 0 && std::isfinite(m.thermal.k_along_gradient[0]))
-    heat = format("  k_direct_G %.5g", m.thermal.k_along_gradient[0]);
-  return format("%s%s %8.4g  sigma_yy/target %.4f  Z %.3f  nu %.4f  k_yy %.5g%s  %8.0f steps/s%s", tty ? "\r" : "",
-                sheared ? "strain" : "time", sheared ? m.strain : m.time, m.sigma(1, 1) / target, m.coordination,
-                m.solid_fraction, m.k_sum(1, 1), heat.c_str(), rate, tty ? "   " : "\n");
-}
-
 // The thermal integrator's counts and the phase timers, for the log.
 void log_statistics(Simulation& sim, std::ostream& log) {
   if (ThermalIntegrator* thermal = sim.thermal_integrator()) {
@@ -206,7 +196,7 @@ void finish_shear(Simulation& sim, OutputWriter& out, RunSummary& summary, const
 
 // Shear-phase driver shared by fresh and resumed runs.
 RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const std::string& output_path,
-                 std::ostream& log, const std::function<double()>& wall) {
+                 std::ostream& log, const std::function<double()>& wall, bool quiet) {
   const Config& config = sim.config();
   const RunSchedule schedule(config, sim.derived(), sim.time_step());
   const long total_steps = schedule.total_steps;
@@ -219,6 +209,9 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   const double shear_start = wall();
   double last_progress = shear_start;
   long next_report_decile = 1 + 10 * progress.shear_step / std::max(1L, total_steps);
+  const WatchedHeat heat = watched_heat(config);
+  const double start_fraction =
+      static_cast<double>(progress.shear_step) / static_cast<double>(std::max(1L, total_steps));
   for (long s = first_step; s <= total_steps; ++s) {
     const bool row = schedule.row(s), snap = schedule.snapshot(s);
     if (!row && !snap) {
@@ -237,11 +230,20 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
       }
       const double now = wall();
       const bool decile = s * 10 >= next_report_decile * total_steps;
-      if ((tty && now - last_progress >= config.output.progress_every_seconds) || (!tty && decile) ||
-          s == total_steps) {
+      // On a terminal one line rewritten every progress_every_seconds; in a
+      // log a line as often, and at every tenth of the run.
+      if (!quiet &&
+          (now - last_progress >= config.output.progress_every_seconds || (!tty && decile) || s == total_steps)) {
         while (s * 10 >= next_report_decile * total_steps) ++next_report_decile;
         const double rate = static_cast<double>(s - first_step + 1) / std::max(1e-9, now - shear_start);
-        log << progress_line(m, schedule.sheared, tty, sim.derived().normal_stress, rate) << std::flush;
+        ProgressPoint point;
+        point.phase = schedule.sheared ? "shear" : "static";
+        point.fraction = static_cast<double>(s) / static_cast<double>(total_steps);
+        point.start_fraction = start_fraction;
+        point.elapsed = earlier_wall + now;
+        point.phase_elapsed = now - shear_start;
+        const std::string columns = measurement_columns(m, schedule.sheared, sim.derived().normal_stress, heat, rate);
+        log << progress_line(point, columns, tty) << std::flush;
         last_progress = now;
       }
     }
@@ -259,7 +261,7 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
       break;
     }
   }
-  if (tty) log << "\n";
+  if (tty && !quiet) log << "\n";
 
   const double shear_wall = wall() - shear_start;
   summary.shear_steps = progress.shear_step - first_step + 1;
@@ -268,6 +270,42 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   summary.wall_seconds = earlier_wall + wall();
   finish_shear(sim, out, summary, progress, total_steps, checkpoint, shear_wall, log);
   return summary;
+}
+
+// The preparation's progress lines (Simulation::prepare reports every 50
+// contact times): the compression's share of its longest duration, the
+// relaxation's of its duration.
+std::function<void(const char*, Real)> preparation_report(const Simulation& sim, std::ostream& log,
+                                                          const std::function<double()>& wall, bool quiet) {
+  if (quiet) return {};
+  const Config& config = sim.config();
+  const double tc = sim.derived().contact_time;
+  const double compression = config.preparation.compression_time * tc, relaxation = config.preparation.relax_time * tc;
+  struct Start {
+    double time = -1, wall = 0;
+  };
+  auto compression_start = std::make_shared<Start>(), relaxation_start = std::make_shared<Start>();
+  return [&sim, &log, wall, compression, relaxation, compression_start, relaxation_start](const char* phase,
+                                                                                          Real ratio) {
+    const std::string name(phase);
+    const double now = wall();
+    if (name != "compression" && name != "relaxation") {
+      log << format("prepared after %s: sigma_yy / target %.4f\n", format_duration(now).c_str(), ratio) << std::flush;
+      return;
+    }
+    const bool compressing = name == "compression";
+    Start& start = compressing ? *compression_start : *relaxation_start;
+    if (start.time < 0) start = {sim.time(), now};
+    const double span = compressing ? compression : relaxation;
+    ProgressPoint point;
+    point.phase = phase;
+    point.fraction = span > 0 ? std::min(1.0, (sim.time() - start.time) / span) : 1.0;
+    point.elapsed = now;
+    point.phase_elapsed = now - start.wall;
+    point.eta_is_bound = compressing;
+    log << progress_line(point, format(compressing ? "stress/target %.4f" : "sigma_yy/target %.4f", ratio), false)
+        << std::flush;
+  };
 }
 
 // Marks the output as failed when the run throws, then rethrows.
@@ -313,11 +351,7 @@ RunSummary run_simulation(const Config& config, std::ostream& log, const RunOpti
   out.flush();
   return guarded(out, [&] {
     Simulation sim(config);
-    const bool prepared = sim.prepare(
-        [&](const char* phase, Real ratio) {
-          log << format("[%7.1fs] %s: stress / target %.4f\n", wall(), phase, ratio) << std::flush;
-        },
-        stop_requested);
+    const bool prepared = sim.prepare(preparation_report(sim, log, wall, options.quiet), stop_requested);
     if (!prepared) {
       // No checkpoint before the shear starts: a rerun (or batch --resume)
       // prepares the sample again.
@@ -338,11 +372,12 @@ RunSummary run_simulation(const Config& config, std::ostream& log, const RunOpti
       sim.start_shear();
     else
       sim.start_static();
-    return shear(sim, out, RunProgress{}, config.output.file, log, wall);
+    return shear(sim, out, RunProgress{}, config.output.file, log, wall, options.quiet);
   });
 }
 
-RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log) {
+RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log,
+                             const RunOptions& options) {
   const auto wall_start = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(); };
   CheckpointHeader header = read_checkpoint_header(checkpoint);
@@ -362,7 +397,7 @@ RunSummary resume_simulation(const std::string& checkpoint, const std::string& o
   out.flush();
   return guarded(out, [&] {
     Simulation sim = load_checkpoint_simulation(checkpoint, header.config);
-    return shear(sim, out, header.progress, header.output, log, wall);
+    return shear(sim, out, header.progress, header.output, log, wall, options.quiet);
   });
 }
 

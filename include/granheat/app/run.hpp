@@ -32,6 +32,8 @@ struct RunOptions {
   // Files the run reads (the config file): the output may not be one of them
   // (compared as files: other spellings, symlinks and hard links included).
   std::vector<std::string> inputs;
+  // No progress lines (the description and the closing summary stay).
+  bool quiet = false;
 };
 
 // Runs `config` from scratch and writes its output to config.output.file.
@@ -45,7 +47,9 @@ RunSummary run_simulation(const Config& config, std::ostream& log, const RunOpti
 // and may not be the checkpoint itself). Rows and snapshots written after
 // the checkpoint are dropped first, so the result equals an uninterrupted
 // run. The output's lock is taken first, as for a fresh run.
-RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log);
+// Of `options` only quiet applies.
+RunSummary resume_simulation(const std::string& checkpoint, const std::string& output, std::ostream& log,
+                             const RunOptions& options = {});
 
 // Human-readable list of the derived parameters (for `granheat check`).
 std::string describe(const Config& config);
