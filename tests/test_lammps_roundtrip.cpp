@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <regex>
 #include <string>
 
@@ -125,6 +126,8 @@ TEST(LammpsRoundTrip, LammpsReadsWritesAndMeasuresTheExportedPacking) {
   compute_contact_forces(sim.particles(), sim.cell(), sim.contacts(), sim.model(), 0.0, sums);
   const Measurement m = measure_state(sim.particles(), sim.cell(), sums, 0.0, 0.0);
   const double pressure = m.sigma.trace() / 3.0;
+  std::cout << "contacts: granheat " << m.contacts << ", LAMMPS " << lammps_contacts << "; pressure: granheat "
+            << pressure << ", LAMMPS " << lammps_pressure << "\n";
   ASSERT_GT(m.contacts, 100);
   EXPECT_NEAR(lammps_contacts, static_cast<double>(m.contacts), 0.01 * static_cast<double>(m.contacts));
   EXPECT_NEAR(lammps_pressure, pressure, 0.01 * pressure) << "granheat " << pressure << ", LAMMPS " << lammps_pressure;

@@ -113,8 +113,8 @@ TEST(Progress, RunLogShowsEveryPhaseWithPercentAndEta) {
     std::smatch m;
     if (!std::regex_match(text, m, line)) continue;
     if (phases.empty() || phases.back() != m[1]) phases.push_back(m[1]);
-    if (m[1] == "compression") {
-      if (m[5] != "?") EXPECT_EQ(m[4], "<") << text;
+    if (m[1] == "compression" && m[5] != "?") {
+      EXPECT_EQ(m[4], "<") << text;  // the compression may end early: its ETA is a bound
     }
     if (m[1] == "shear") {
       EXPECT_NE(m[6].str().find("strain "), std::string::npos) << text;
