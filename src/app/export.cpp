@@ -108,7 +108,10 @@ std::vector<std::string> export_snapshots(const ExportOptions& options, std::ost
     std::snprintf(name, sizeof name, "%06ld", *options.snapshot);
     if (std::find(names.begin(), names.end(), name) == names.end())
       throw IoError(options.input + ": no snapshot " + std::to_string(*options.snapshot) + " (it has " +
-                    std::to_string(names.size()) + (names.empty() ? "" : ", 0 to " + names.back()) + ")");
+                    (names.empty() ? std::string("none")
+                                   : std::to_string(names.size()) + ": " + std::to_string(std::stol(names.front())) +
+                                         " to " + std::to_string(std::stol(names.back()))) +
+                    ")");
     chosen = {name};
   } else {
     if (names.empty()) throw IoError(options.input + ": has no snapshots (output.snapshot_every_strain = 0?)");
