@@ -1,4 +1,4 @@
-// granheat command line: run (fresh or --restart), check, batch, info, xdmf.
+// granheat command line: run (fresh or --restart), check, batch, info, xdmf, export.
 // Exit codes: 0 done, 1 batch with failed runs, 2 bad input (usage errors included) or numerical failure,
 // 3 unexpected error, 128 + signal when stopped cleanly by SIGINT / SIGTERM (checkpoint written).
 #include <CLI/CLI.hpp>
@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "granheat/app/batch.hpp"
+#include "granheat/app/export.hpp"
 #ifdef GRANHEAT_HAVE_MPI
 #include "granheat/app/batch_mpi.hpp"
 #endif
@@ -55,6 +56,7 @@ int granheat_main(int argc, char** argv) {
   granheat::RunOptions run_options;
   auto* run_overwrite = run->add_flag("--overwrite", run_options.overwrite,
                                       "replace an existing output (and remove its checkpoint OUT.h5.ckpt.h5)");
+  run->add_flag("-q,--quiet", run_options.quiet, "no progress lines");
   run->add_option("--restart", restart,
                   "continue the run stored in this checkpoint (OUT.h5.ckpt.h5) into its output, or into -o")
       ->excludes(run_config)
@@ -93,6 +95,21 @@ int granheat_main(int argc, char** argv) {
   std::string xdmf_path;
   auto* xdmf = app.add_subcommand("xdmf", "write OUT.xdmf beside an output OUT.h5, for ParaView");
   xdmf->add_option("output", xdmf_path, "output HDF5 file")->required();
+
+  // export: snapshots of an output as LAMMPS files.
+  granheat::ExportOptions export_options;
+  std::string export_format, export_snapshot;
+  auto* export_command = app.add_subcommand("export", "write snapshots of an output as a LAMMPS dump or data file");
+  export_command->add_option("output", export_options.input, "granheat output (HDF5)")->required();
+  export_command
+      ->add_option("--format", export_format, "lammps-dump (OVITO, ParaView) | lammps-data (LAMMPS read_data)")
+      ->required();
+  auto* export_one = export_command->add_option("--snapshot", export_snapshot, "snapshot number N (default: the last)");
+  export_command
+      ->add_flag("--all", export_options.all,
+                 "every snapshot: a dump of all frames, or a data file each (FILE.NNNNNN.data)")
+      ->excludes(export_one);
+  export_command->add_option("-o,--output", export_options.output, "file to write (default: OUT.dump / OUT.data)");
 
   try {
     app.parse(argc, argv);
@@ -144,8 +161,15 @@ int granheat_main(int argc, char** argv) {
       std::cout << granheat::io::write_xdmf_for(xdmf_path) << "\n";
       return 0;
     }
+    if (*export_command) {
+      export_options.format = granheat::export_format(export_format);
+      if (!export_snapshot.empty())
+        export_options.snapshot = granheat::parse_integer<long>(export_snapshot, 0, 999999, "--snapshot");
+      granheat::export_snapshots(export_options, std::cerr);
+      return 0;
+    }
     if (*run && !restart.empty()) {
-      const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr);
+      const granheat::RunSummary s = granheat::resume_simulation(restart, output, std::cerr, run_options);
       return s.interrupted ? 128 + s.stop_signal : 0;
     }
     granheat::Config config = granheat::load_config(config_path, overrides);
