@@ -20,6 +20,7 @@
 #include "granheat/core/parse.hpp"
 #include "granheat/io/xdmf_writer.hpp"
 #include "granheat/scenario/config.hpp"
+#include "granheat/scenario/thermal_lag.hpp"
 
 namespace {
 
@@ -175,6 +176,8 @@ int granheat_main(int argc, char** argv) {
     granheat::Config config = granheat::load_config(config_path, overrides);
     if (!output.empty()) config.output.file = output;
     warn_about_threads(config);
+    if (const std::string lag = granheat::thermal_lag_warning(config); !lag.empty())
+      std::cerr << "granheat: warning: " << lag << "\n";
     if (*check) {
       std::cout << granheat::config_to_toml(config) << "\n# derived\n";
       std::cout << granheat::describe(config);
