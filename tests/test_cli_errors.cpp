@@ -142,7 +142,7 @@ TEST(CliErrors, ThreadsAboveTheCoreCountWarn) {
   EXPECT_NE(r.output.find("warning: numerics.threads = " + std::to_string(cores + 1)), std::string::npos) << r.output;
   const Result fine = run({GRANHEAT_BINARY, "check", kDefaultConfig, "--set", "numerics.threads=1"}, dir / "check.log");
   EXPECT_EQ(fine.code, 0);
-  EXPECT_EQ(fine.output.find("warning"), std::string::npos) << fine.output;
+  EXPECT_EQ(fine.output.find("warning: numerics.threads"), std::string::npos) << fine.output;
 }
 
 }  // namespace

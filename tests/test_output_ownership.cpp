@@ -151,7 +151,8 @@ output_dir = "out"
     EXPECT_NE(std::string(e.what()).find("in use by another process"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(outputs[0].string()), std::string::npos) << e.what();
   }
-  for (const fs::path& o : outputs) EXPECT_EQ(status_of(o), "running") << o;
+  // (A read can catch a file in the middle of a write: retried.)
+  for (const fs::path& o : outputs) EXPECT_TRUE(wait_until([&] { return status_of(o) == "running"; }, 10)) << o;
 
   // Kill the batch without a chance to clean up: its runs get SIGTERM
   // (checkpoint, status interrupted) instead of running on as orphans.

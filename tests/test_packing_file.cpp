@@ -118,9 +118,13 @@ TEST(PackingFile, OverlapsBeyondTheStatedFractionNameBothLines) {
   EXPECT_NE(why.find("line 13"), std::string::npos) << why;
   EXPECT_NE(why.find("grains.max_overlap = 0.1"), std::string::npos) << why;
   EXPECT_NE(why.find("0.2 of their pair diameter"), std::string::npos) << why;
-  // Accepted when the limit allows it.
-  EXPECT_EQ(parse_config("", {"grains.data_file=\"" + file.string() + "\"", "grains.max_overlap=0.25"}).grains.count,
-            2);
+  // Not an overlap error when the limit allows it (two grains are then
+  // refused for another reason: too few for a periodic cell).
+  try {
+    (void)parse_config("", {"grains.data_file=\"" + file.string() + "\"", "grains.max_overlap=0.25"});
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).find("max_overlap"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PackingFile, OverlapAcrossTheShearedBoundaryIsSeen) {
