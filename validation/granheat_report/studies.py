@@ -97,6 +97,8 @@ def summarise(study):
                 row[k + "_mean"], row[k + "_se"] = v["mean"], v["se"]
         if cfg.get("thermal", {}).get("enabled", False):
             row["pe_th"] = thermal_peclet(path, cfg, steady_from)
+        if study == "localisation" and r["status"] == "complete":
+            localisation_extra(path, steady_from, row)
         prof = r.get("snap", {}).get("profile")
         if prof:
             for k, v in prof.items():
@@ -255,6 +257,106 @@ def fig_beta_normal_stress(rows, path):
     save(fig, path)
 
 
+BAND_RMS = 0.05  # a snapshot is "banded" when its layer profile deviates by more (units of gamma_dot Ly)
+
+
+def layer_profiles(path):
+    """Per snapshot: strain and mean v_x / (gamma_dot Ly) in 10 layers across y."""
+    import h5py
+
+    from .runs import velocity_profile
+
+    strains, profiles = [], []
+    with h5py.File(path, "r") as f:
+        rate = float(f.attrs["shear_rate"])
+        for name in sorted(f["snapshots"]):
+            s = f["snapshots"][name]
+            if "velocities" in s:
+                strains.append(float(s.attrs["strain"]))
+                profiles.append(velocity_profile(s, rate))
+    return np.array(strains), np.array(profiles)
+
+
+def band_rms(profiles):
+    yc = (np.arange(10) + 0.5) / 10
+    out = []
+    for p in profiles:
+        slope, icpt = np.polyfit(yc, p, 1)
+        out.append(float(np.sqrt(np.mean((p - (icpt + slope * yc)) ** 2))))
+    return np.array(out)
+
+
+def localisation_extra(path, steady_from, row):
+    """Band statistics and the steady means without the banded windows."""
+    from .runs import derived_series
+    from .stats import steady_stats
+    import h5py
+
+    strains, profiles = layer_profiles(path)
+    rms = band_rms(profiles)
+    steady = strains >= steady_from
+    banded = steady & (rms > BAND_RMS)
+    row["band_fraction"] = float(banded.sum() / max(1, steady.sum()))
+    # band lifetime: mean length (in strain) of runs of consecutive banded snapshots
+    lengths, n = [], 0
+    for b in banded[steady]:
+        if b:
+            n += 1
+        elif n:
+            lengths.append(n)
+            n = 0
+    if n:
+        lengths.append(n)
+    dstrain = float(np.median(np.diff(strains))) if strains.size > 1 else math.nan
+    row["band_lifetime"] = float(np.mean(lengths) * dstrain) if lengths else 0.0
+    with h5py.File(path, "r") as f:
+        ts = {k: f["timeseries"][k][()] for k in f["timeseries"].keys()}
+        S = derived_series(ts, float(f.attrs["normal_stress"]))
+    g = ts["strain"]
+    keep = g >= steady_from
+    for st in strains[banded]:
+        keep &= np.abs(g - st) > 0.5 * dstrain
+    for q in ("Z", "nu", "mu_eff", "beta_sigma", "k1", "k2"):
+        r = steady_stats(S[q][keep])
+        row[q + "_unbanded_mean"], row[q + "_unbanded_se"] = r["mean"], r["se"]
+    return strains, profiles
+
+
+def fig_localisation(rows, path):
+    import os as _os
+
+    sweep = parse_sweep(_os.path.join(STUDIES, "localisation.toml"))
+    runs = sorted(rows, key=lambda r: -r["loading.inertial_number"])
+    fig, axs = plt.subplots(1, len(runs), figsize=(5 * len(runs), 4), squeeze=False)
+    for ax, r in zip(axs[0], runs):
+        strains, profiles = layer_profiles(_os.path.join(sweep["output_dir"], r["run"] + ".h5"))
+        yc = (np.arange(10) + 0.5) / 10
+        dev = profiles - (yc - 0.5)[None, :]  # against the homogeneous profile
+        im = ax.imshow(dev.T, origin="lower", aspect="auto", cmap="RdBu_r", vmin=-0.15, vmax=0.15,
+                       extent=[strains[0], strains[-1], 0, 1])
+        ax.set_xlabel("strain")
+        ax.set_ylabel("y / Ly")
+        ax.set_title(f"I = {r['loading.inertial_number']:g}: banded {100 * r['band_fraction']:.0f} % of the window",
+                     fontsize=10)
+    fig.colorbar(im, ax=axs[0].tolist(), label=r"$v_x/(\dot\gamma L_y) - (y/L_y - 1/2)$")
+    letter(axs)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def text_localisation(rows):
+    out = []
+    for r in sorted(rows, key=lambda r: -r["loading.inertial_number"]):
+        out.append(f"- I = {r['loading.inertial_number']:g}: {100 * r['band_fraction']:.0f} % of the steady snapshots "
+                   f"banded (layer-profile rms > {BAND_RMS:g} gamma_dot Ly), mean band lifetime "
+                   f"{r['band_lifetime']:.2g} strain; Z {pm(r, 'Z', digits=4)} (without the banded windows "
+                   f"{pm(r, 'Z_unbanded', digits=4)}), mu_eff {pm(r, 'mu_eff', digits=4)} "
+                   f"({pm(r, 'mu_eff_unbanded', digits=4)}), beta_sigma {pm(r, 'beta_sigma', digits=4)} "
+                   f"({pm(r, 'beta_sigma_unbanded', digits=4)}), k1 {pm(r, 'k1', digits=4)} "
+                   f"({pm(r, 'k1_unbanded', digits=4)})")
+    return out
+
+
 def lag_rows(rows):
     """The thermal-lag study's runs with lag_e = k_direct_e / k_steady_e. The
     reference is the steady-integrator run at the same I: without thermal
@@ -328,7 +430,7 @@ def fig_thermal_lag_pe(rows, path):
 
 FIGURES = {"sigma_t_shares": fig_sigma_t_shares, "rolling_limit": fig_rolling_limit, "isostatic": fig_isostatic,
            "thermal_lag_pe": fig_thermal_lag_pe, "beta_normal_stress": fig_beta_normal_stress,
-           "finite_size": None}
+           "finite_size": None, "localisation": fig_localisation}
 
 
 # --------------------------------------------------------------------------
@@ -457,7 +559,27 @@ def text_finite_size(rows):
     return out
 
 
-TEXTS = {"beta_normal_stress": text_beta_normal_stress, "finite_size": text_finite_size,
+def text_isostatic(rows):
+    out = []
+    for mu in sorted({r["material.friction"] for r in rows}):
+        for kap in sorted({r["loading.kappa"] for r in rows}):
+            sel = sorted([r for r in rows if r["material.friction"] == mu and r["loading.kappa"] == kap],
+                         key=lambda r: r["loading.inertial_number"])
+            if not sel:
+                continue
+            within = [r["loading.inertial_number"] for r in sel if abs(r["Z_mean"] - 6) <= 0.5]
+            out.append(f"- mu = {mu:g}, kappa = {kap:g}: Z = "
+                       + ", ".join(f"{r['Z_mean']:.3f} (I {r['loading.inertial_number']:g})" for r in sel)
+                       + (f"; |Z - 6| <= 0.5 for I in {', '.join(f'{i:g}' for i in within)}" if within else
+                          "; |Z - 6| > 0.5 at every I run"))
+    out += ["", "**Cause.** Z grows as I decreases (fewer collisional, more enduring contacts) and as kappa grows "
+            "(softer grains overlap more); 'about 6 at low friction' holds at low I and moderate kappa, and the "
+            "reference point I = 0.1 is too fast for it. The frictionless isostatic value 6 is the limit I -> 0 "
+            "then kappa -> 0 (the runs at I = 1e-3 complete that limit)."]
+    return out
+
+
+TEXTS = {"beta_normal_stress": text_beta_normal_stress, "isostatic": text_isostatic, "localisation": text_localisation, "finite_size": text_finite_size,
          "sigma_t_shares": text_sigma_t_shares, "rolling_limit": text_rolling_limit,
          "thermal_lag_pe": text_thermal_lag_pe}
 
@@ -496,6 +618,8 @@ def main(argv=None):
     for name in names:
         csv_path = os.path.join(REPORT, name + ".csv")
         if a.from_csv:
+            if not os.path.exists(csv_path):
+                continue
             rows = read_csv(csv_path)
         else:
             _, rows = summarise(name)
