@@ -17,7 +17,9 @@
 # fresh temporary work folder, seed 1, 12 checkpoint corruptions. A few
 # minutes on 2 cores. Needs Debian's /usr/bin/python3 with h5py.
 set -uo pipefail
-
+# The whole script is one function, parsed before it runs: editing this file
+# while it runs cannot change the running copy.
+main() {
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/.." && pwd)"
 G="$repo/build/granheat" work="" seed=1 corruptions=12
@@ -27,7 +29,7 @@ while [[ $# -gt 0 ]]; do
     --work) work="$2"; shift ;;
     --seed) seed="$2"; shift ;;
     --corruptions) corruptions="$2"; shift ;;
-    -h|--help) sed -n '2,/^set -uo/p' "$0" | sed '$d'; exit 0 ;;
+    -h|--help) sed -n '2,/^set -uo/p' "${BASH_SOURCE[0]}" | sed '$d'; exit 0 ;;
     *) echo "fault_injection.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -159,7 +161,7 @@ output_dir = "out"
 "grains.count" = 120
 "preparation.compression_time" = 300
 "preparation.relax_time" = 50
-"loading.strain" = 3.0
+"loading.strain" = 20.0
 "output.checkpoint_every_strain" = 0.1
 [sweep]
 "material.friction" = [0.2, 0.4]
@@ -169,7 +171,9 @@ batch=$!
 wait_for test -e "$d/out/000_friction=0.2.h5"
 sleep 1
 expect_named batch.second_resume "in use|lock|another" batch "$d/sweep.toml" --resume
-kill -KILL "$batch"
+if ! kill -KILL "$batch" 2>/dev/null; then
+  record batch.children_die_with_batch other "the batch ended before it could be killed (make its runs longer)"
+fi
 wait "$batch" 2>/dev/null
 dead=1
 for lockfile in "$d"/out/*.h5.lock; do
@@ -462,3 +466,5 @@ echo
 echo "fault injection: $total attempts: $n_named named errors, $n_correct correct results, $n_skipped skipped, $n_other other"
 echo "results: $results"
 [[ $n_other -eq 0 ]]
+}
+main "$@"

@@ -1,5 +1,6 @@
 // The progress line of a run (progress.hpp).
 #include "granheat/app/progress.hpp"
+#include "granheat/core/format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,15 +8,7 @@
 
 namespace granheat {
 
-namespace {
-
-std::string format(const char* fmt, auto... args) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 WatchedHeat watched_heat(const Config& config) {
   const ThermalConfig& t = config.thermal;

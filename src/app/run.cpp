@@ -1,4 +1,5 @@
 #include "granheat/app/run.hpp"
+#include "granheat/core/format.hpp"
 
 #include <unistd.h>
 
@@ -24,12 +25,6 @@
 namespace granheat {
 
 namespace {
-
-std::string format(const char* fmt, auto... args) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
 
 long steps_for(double strain, double strain_per_step) { return std::max(1L, std::lround(strain / strain_per_step)); }
 

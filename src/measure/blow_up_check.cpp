@@ -43,9 +43,13 @@ void BlowUpCheck::check_thermal(const Measurement& m, const ThermalState& s, con
   const ThermalMeasurement& t = m.thermal;
   for (std::size_t f = 0; f < t.fields; ++f) {
     if (std::isfinite(t.mean_temperature[f]) && t.q_cond[f].allFinite() && t.q_adv[f].allFinite()) continue;
-    throw NumericalError("non-finite heat flux or mean temperature of field " + std::to_string(f) + " " + at +
-                         " (mean temperature " + num(t.mean_temperature[f]) + ", conductive flux " + vec(t.q_cond[f]) +
-                         ", advective flux " + vec(t.q_adv[f]) + ")" + hint);
+    std::string why = "non-finite heat flux or mean temperature of field " + std::to_string(f) + " ";
+    why += at;
+    why += " (mean temperature " + num(t.mean_temperature[f]);
+    why += ", conductive flux " + vec(t.q_cond[f]);
+    why += ", advective flux " + vec(t.q_adv[f]) + ")";
+    why += hint;
+    throw NumericalError(why);
   }
 }
 

@@ -554,9 +554,11 @@ OverrideNotes apply_overrides(toml::table& doc, const std::vector<std::string>& 
       throw ConfigError(bad_key, "malformed override '" + shown + "': no '=', expected section.key=value");
     }
     // Blanks around the dot are allowed, as in a TOML dotted key.
-    const auto dot = lhs.find('.');
-    const std::string section = dot == std::string::npos ? std::string() : trim(std::string_view(lhs).substr(0, dot));
-    const std::string name = dot == std::string::npos ? std::string() : trim(std::string_view(lhs).substr(dot + 1));
+    const auto dot_at = lhs.find('.');
+    const std::string section =
+        dot_at == std::string::npos ? std::string() : trim(std::string_view(lhs).substr(0, dot_at));
+    const std::string name =
+        dot_at == std::string::npos ? std::string() : trim(std::string_view(lhs).substr(dot_at + 1));
     if (section.empty() || name.empty()) {
       throw ConfigError(bad_key, "malformed override '" + shown + "': expected section.key=value");
     }
@@ -862,7 +864,7 @@ void check_thermal(const Config& c, const DerivedParameters& d, const KeyOrigins
     throw ConfigError(key, "the explicit thermal step needs about " + approx(substeps) + " sub-steps per time step " +
                                approx(thermal_dt) + " (stable thermal step C / sum H about " + approx(stable) + values +
                                "), more than " + format_number(kMaxThermalSubsteps) +
-                               ": raise thermal.time_scale or use thermal.integrator = \"cvode\" or \"steady\"");
+                               R"(: raise thermal.time_scale or use thermal.integrator = "cvode" or "steady")");
   }
 }
 

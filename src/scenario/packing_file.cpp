@@ -25,7 +25,7 @@ WorstOverlap worst_overlap(const Particles& p, const LeesEdwardsCell& cell) {
   WorstOverlap worst;
   const std::size_t n = p.size();
   if (n < 2) return worst;
-  const Vec3 L = cell.lengths();
+  const Vec3& L = cell.lengths();
   const Real reach = p.max_diameter();
   // Bins no smaller than the largest diameter: a touching pair is in
   // neighbouring bins, except across the y boundary, where the Lees-Edwards
