@@ -352,6 +352,25 @@ TEST(BatchResume, ADamagedCompleteOutputRunsAgain) {
   EXPECT_TRUE(f.exists("/snapshots/000001"));
 }
 
+// A snapshot that lost one of its datasets is damage too, not a complete run.
+TEST(BatchResume, ASnapshotMissingADatasetRunsAgain) {
+  const fs::path dir = scratch_dir("lost_dataset");
+  const fs::path sweep_file = dir / "sweep.toml";
+  std::ofstream(sweep_file) << sweep_text();
+  std::string log;
+  ASSERT_EQ(batch(sweep_file, false, false, log).complete, 1) << log;
+  const std::string out = load_sweep(sweep_file.string()).runs.at(0).config.output.file;
+  {
+    io::Hdf5File f = io::Hdf5File::open_readwrite(out);
+    f.remove("/snapshots/000001/positions");
+  }
+  const BatchReport again = batch(sweep_file, true, false, log);
+  EXPECT_EQ(again.skipped, 0) << log;
+  EXPECT_EQ(again.complete, 1) << log;
+  EXPECT_NE(log.find("has no dataset 'positions'"), std::string::npos) << log;
+  EXPECT_TRUE(io::Hdf5File::open_read(out).exists("/snapshots/000001/positions"));
+}
+
 // After the sweep's [set] is edited, its old outputs are not the planned
 // runs: --resume runs them again and says which keys differ.
 TEST(BatchResume, AnEditedSweepRunsAgainNamingTheKeys) {

@@ -125,11 +125,13 @@ std::vector<std::string> export_snapshots(const ExportOptions& options, std::ost
   const std::string output = options.output.empty() ? default_output(options.input, options.format) : options.output;
   // Every snapshot read before anything is written: a bad one leaves no file.
   std::vector<Snapshot> snapshots;
+  snapshots.reserve(chosen.size());
   for (const std::string& name : chosen)
     snapshots.push_back(read_snapshot(file, name, config.material.density, time_step));
   std::vector<std::string> written;
   if (options.format == ExportFormat::LammpsDump) {
     std::vector<DumpFrame> frames;
+    frames.reserve(snapshots.size());
     for (const Snapshot& s : snapshots) frames.push_back({s.timestep, &s.particles, s.cell, s.temperature});
     write_lammps_dump(output, frames);
     written.push_back(output);

@@ -96,6 +96,10 @@ std::string unreadable_in(const io::Hdf5File& f, const std::string& group) {
 
 }  // namespace
 
+// The datasets every snapshot has (write_snapshot), whatever the model.
+constexpr std::array<const char*, 6> kSnapshotDatasets = {"ids",       "positions", "velocities", "angular_velocities",
+                                                          "diameters", "sigma"};
+
 std::string output_damage(const io::Hdf5File& f, long rows, long snapshots, bool exact) {
   try {
     if (!f.exists("/timeseries") || !f.exists("/snapshots"))
@@ -116,7 +120,10 @@ std::string output_damage(const io::Hdf5File& f, long rows, long snapshots, bool
       std::snprintf(name, sizeof name, "%06ld", k);
       if (std::find(names.begin(), names.end(), name) == names.end())
         return std::string("snapshot /snapshots/") + name + " is missing, expected " + std::to_string(snapshots);
-      if (std::string why = unreadable_in(f, std::string("/snapshots/") + name); !why.empty()) return why;
+      const std::string group = std::string("/snapshots/") + name;
+      for (const char* always : kSnapshotDatasets)
+        if (!f.exists(group + "/" + always)) return "snapshot " + group + " has no dataset '" + always + "'";
+      if (std::string why = unreadable_in(f, group); !why.empty()) return why;
     }
     if (exact && static_cast<long>(names.size()) != snapshots)
       return "it has " + std::to_string(names.size()) + " snapshots, expected " + std::to_string(snapshots);
