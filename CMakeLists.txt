@@ -343,6 +343,7 @@ if(GRANHEAT_FUZZ)
     ${PROJECT_SOURCE_DIR}/src/scenario/derived.cpp
     ${PROJECT_SOURCE_DIR}/src/scenario/packing_file.cpp
     ${PROJECT_SOURCE_DIR}/src/io/lammps_data.cpp
+    ${PROJECT_SOURCE_DIR}/src/io/atomic_file.cpp
     ${PROJECT_SOURCE_DIR}/src/state/particles.cpp
     ${PROJECT_SOURCE_DIR}/src/contact/restitution.cpp
     ${PROJECT_SOURCE_DIR}/src/io/hdf5_file.cpp)

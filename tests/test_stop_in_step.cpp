@@ -46,8 +46,10 @@ TEST(StopInStep, SigtermStopsTheThermalSubCycling) {
   args[1] = "run";
   args.insert(args.end(), {"-o", out.string()});
   const pid_t pid = start(args, log);
-  ASSERT_TRUE(wait_until([&] { return status_of(out) == "running"; }, 30)) << read_text(log);
-  std::this_thread::sleep_for(std::chrono::seconds(1));  // into the first step
+  // Past the placement of the grains (slow under the sanitizers), into the first step.
+  ASSERT_TRUE(wait_until([&] { return read_text(log).find("prepared after") != std::string::npos; }, 120))
+      << read_text(log);
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   ASSERT_TRUE(still_running(pid)) << read_text(log);
   ::kill(pid, SIGTERM);
   // Generous: the stop is polled at every sub-step.
