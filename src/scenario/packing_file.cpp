@@ -8,16 +8,13 @@
 #include <vector>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/format.hpp"
 
 namespace granheat {
 
 namespace {
 
-std::string number(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", x);
-  return buf;
-}
+std::string number(double x) { return format("%.4g", x); }
 
 }  // namespace
 

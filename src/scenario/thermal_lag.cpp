@@ -1,16 +1,13 @@
 #include "granheat/scenario/thermal_lag.hpp"
 
 #include <cmath>
-#include <cstdio>
+
+#include "granheat/core/format.hpp"
 
 namespace granheat {
 namespace {
 
-std::string number(double x) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.2g", x);
-  return buffer;
-}
+std::string number(double x) { return format("%.2g", x); }
 
 }  // namespace
 
