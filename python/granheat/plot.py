@@ -3,6 +3,8 @@ MPLBACKEND=Agg or calls matplotlib.use("Agg") first).
 
     timeseries_panel(run)   the approach to the steady state, as the paper's
                             Fig. 2: stresses, conductivities, nu, Z vs strain
+                            (in the style of granheat.style, which the
+                            validation report's figures share)
     k_ellipse(ax, k)        a 3 x 3 (or 2 x 2) tensor's shear-plane block as
                             an ellipse with semi-axes its eigenvalues"""
 import numpy as np
@@ -26,42 +28,47 @@ def timeseries_panel(run, fig=None, steady_from=None):
     """Four panels against the shear strain: (a) sigma_yy, |sigma_xy| and
     their tangential-force parts over the target sigma_yy; (b) k_yy and
     |k_xy| of k_sum (and k_direct_yy when measured); (c) solid fraction nu;
-    (d) coordination number Z. A dotted line marks steady_from. Returns the
-    figure."""
+    (d) coordination number Z. A dotted line marks steady_from. In the
+    report's style (granheat.style: two-column width, panel letters, legends
+    off the data). Returns the figure."""
     import matplotlib.pyplot as plt
+
+    from . import style
 
     ts = run.timeseries
     g = ts["strain"]
     tgt = run.target_stress
-    if fig is None:
-        fig = plt.figure(figsize=(7.0, 6.0))
-    axes = fig.subplots(2, 2, sharex=True)
-    a, b, c, d = axes.ravel()
-    a.plot(g, ts["sigma"][:, 1, 1] / tgt, label=r"$\sigma_{yy}$")
-    a.plot(g, np.abs(ts["sigma"][:, 0, 1]) / tgt, label=r"$|\sigma_{xy}|$")
-    a.plot(g, ts["sigma_t"][:, 1, 1] / tgt, "--", label=r"$\sigma^t_{yy}$")
-    a.plot(g, np.abs(ts["sigma_t"][:, 0, 1]) / tgt, "--", label=r"$|\sigma^t_{xy}|$")
-    a.set_ylabel(r"stress / target $\sigma_{yy}$")
-    b.plot(g, ts["k_sum"][:, 1, 1], label=r"$k_{yy}$")
-    b.plot(g, np.abs(ts["k_sum"][:, 0, 1]), label=r"$|k_{xy}|$")
-    if "k_direct" in ts:
-        b.plot(g, ts["k_direct"][:, 1, 1], "--", label=r"$k^{direct}_{yy}$")
-    b.set_ylabel("conductivity")
-    c.plot(g, ts["nu"], color="C2")
-    c.set_ylabel(r"solid fraction $\nu$")
-    d.plot(g, ts["Z"], color="C3", label="all grains")
-    if "Z_nonrattler" in ts:
-        d.plot(g, ts["Z_nonrattler"], "--", color="C3", label="non-rattlers")
-    d.set_ylabel("coordination Z")
-    for letter, ax in zip("abcd", axes.ravel()):
-        ax.text(0.02, 0.95, f"({letter})", transform=ax.transAxes, va="top", fontweight="bold")
-        if steady_from is not None:
-            ax.axvline(steady_from, color="0.5", lw=0.8, ls=":")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize="small", loc="best")
-    for ax in (c, d):
-        ax.set_xlabel(r"shear strain $\gamma$")
-    fig.tight_layout()
+    with style.styled():
+        if fig is None:
+            fig = plt.figure(figsize=(style.TWO_COLUMN, 5.0), layout="constrained")
+        axes = fig.subplots(2, 2, sharex=True)
+        a, b, c, d = axes.ravel()
+        a.plot(g, ts["sigma"][:, 1, 1] / tgt, label=r"$\sigma_{yy}$")
+        a.plot(g, np.abs(ts["sigma"][:, 0, 1]) / tgt, label=r"$|\sigma_{xy}|$")
+        a.plot(g, ts["sigma_t"][:, 1, 1] / tgt, "--", label=r"$\sigma^t_{yy}$")
+        a.plot(g, np.abs(ts["sigma_t"][:, 0, 1]) / tgt, "--", label=r"$|\sigma^t_{xy}|$")
+        a.set_ylabel(r"stress / target $\sigma_{yy}$")
+        b.plot(g, ts["k_sum"][:, 1, 1], label=r"$k_{yy}$")
+        b.plot(g, np.abs(ts["k_sum"][:, 0, 1]), label=r"$|k_{xy}|$")
+        if "k_direct" in ts:
+            b.plot(g, ts["k_direct"][:, 1, 1], "--", label=r"$k^{direct}_{yy}$")
+        b.set_ylabel("conductivity")
+        c.plot(g, ts["nu"], color="C2")
+        c.set_ylabel(r"solid fraction $\nu$")
+        d.plot(g, ts["Z"], color="C3", label="all grains")
+        if "Z_nonrattler" in ts:
+            d.plot(g, ts["Z_nonrattler"], "--", color="C3", label="non-rattlers")
+        d.set_ylabel("coordination number Z")
+        for ax in axes.ravel():
+            if steady_from is not None:
+                ax.axvline(steady_from, color="0.5", lw=0.8, ls=":")
+        for ax in (c, d):
+            ax.set_xlabel(r"shear strain $\gamma$")
+        if fig.get_layout_engine() is None:
+            fig.tight_layout()
+        style.panel_letters(axes)
+        style.place_legends(axes, outside="top")
+        fig.canvas.draw()  # tick labels take the style's sizes
     return fig
 
 

@@ -224,7 +224,11 @@ class TestPlot(unittest.TestCase):
         self.assertEqual(len(axes), 4)
         self.assertEqual([len(ax.get_lines()) for ax in axes], [4 + 1, 3 + 1, 1 + 1, 2 + 1])
         self.assertEqual(axes[0].get_lines()[0].get_xdata().size, n)
-        self.assertEqual([ax.texts[0].get_text() for ax in axes], ["(a)", "(b)", "(c)", "(d)"])
+        self.assertEqual([ax.texts[0].get_text() for ax in axes], ["a", "b", "c", "d"])
+        from granheat import style
+        self.assertEqual(style.clipped_labels(fig), [])
+        self.assertFalse(any(style.legend_covers_data(ax) for ax in axes))
+        self.assertAlmostEqual(fig.get_figwidth(), style.TWO_COLUMN)
         out = os.path.join(scratch(), "panel.png")
         fig.savefig(out)
         self.assertGreater(os.path.getsize(out), 10000)

@@ -1,127 +1,303 @@
 """The report's PNG figures (matplotlib, Agg): Figs. 2-6 of the paper and the
-k_direct / k_sum figure."""
+k_direct / k_sum figure, in the style of granheat.style (panel letters,
+error bars of 2 SE, readable log ticks, legends off the data, journal widths).
+
+Drawing is in two steps: write_figdata() puts what the figures show into
+small CSVs (REPORT_DIR/figdata/: runs.csv with every run's steady means and
+standard errors, collapse.csv with the eq. 14 fits, fig2*.csv with the
+transients), and draw_figures() draws every figure from those CSVs only. The
+CSVs are committed with the report, so a figure can be redrawn without the
+run outputs:
+
+    cd validation && /usr/bin/python3 -m granheat_report.figures report_quick
+"""
+import csv
+import math
 import os
+import sys
 
 import matplotlib
 import numpy as np
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402,F401 (pyplot after the backend)
 
-from .runs import arr, close, snap, val  # noqa: E402
+from . import granheat_package  # noqa: E402,F401 (puts python/ on the path)
+from granheat.style import TWO_COLUMN, errorbars, figure, legend_outside, panel_letters, place_legends  # noqa: E402
+from granheat.style import readable_log, styled  # noqa: E402
+from granheat.style import save as save_styled  # noqa: E402
 
+from .runs import arr, close, group_series, snap, val  # noqa: E402
 
-def errplot(ax, x, rs, key, marker, label, filled=True, color=None, scale=1.0):
-    v, e = arr(rs, key)
-    ax.errorbar(x, v * scale, yerr=e * scale, marker=marker, ls="-", capsize=2, label=label, color=color,
-                mfc=color if filled else "white", ms=5)
+FIGDATA = "figdata"
+# steady statistics the figures show (keys of runs.derived_series)
+RUN_KEYS = ["k1", "k2", "sigma1", "sigma2", "nu", "Z", "Z_nonrattler", "sn_on1", "sn_on2", "st_on1", "st_on2",
+            "st_xy_share", "st_yy_share", "sigma_n1", "sigma_n2", "muZ", "kd1", "kd2", "kdc1", "kdc2", "ratio1",
+            "ratio2", "ratio_c1", "ratio_c2", "adv_x", "adv_y", "adv_z"]
+SNAP_KEYS = ["snap_ratio1", "snap_ratio2"]
+RUN_PARAMETERS = ["name", "mu", "kappa", "I", "N", "ks"]
+TRANSIENT_KEYS = ["syy", "sxy", "st_yy", "st_xy", "Z", "Z_nonrattler", "nu", "k1", "k2", "k_yy", "k_xy", "kd1", "kd2",
+                  "beta_sigma", "beta_k", "beta_kd", "kinetic_energy"]
+COLLAPSE_KEYS = ["C", "b", "scatter", "C_23", "scatter_23"]
+SERIES_AXES = (("mu", r"friction $\mu$", False), ("kappa", r"stiffness $\kappa$", True),
+               ("I", "inertial number I", True))
+BARS = "error bars: ±2 SE (autocorrelation-corrected); where none shows it is shorter than the symbol"
 
 
 def save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    """Save a figure (also used by studies.py): granheat.style.save."""
+    save_styled(fig, path)
 
 
-def fig_transient(ref_run, path, what="reference run"):
-    S, g = ref_run["series"], ref_run["strain"]
-    fig, axs = plt.subplots(2, 3, figsize=(13, 7))
-    ax = axs[0, 0]
-    ax.plot(g, S["syy"], label=r"$\sigma_{yy}$/target")
-    ax.plot(g, S["sxy"], label=r"$|\sigma_{xy}|$/target")
-    ax.plot(g, S["st_yy"], label=r"$\sigma^t_{yy}$/target")
-    ax.plot(g, S["st_xy"], label=r"$|\sigma^t_{xy}|$/target")
-    ax.set_ylabel("stress / target")
-    ax.legend(fontsize=8)
-    axs[0, 1].plot(g, S["Z"], label="Z (all grains)")
-    axs[0, 1].plot(g, S["Z_nonrattler"], label="Z (non-rattlers)")
-    axs[0, 1].set_ylabel("Z")
-    axs[0, 1].legend(fontsize=8)
-    axs[0, 2].plot(g, S["nu"])
-    axs[0, 2].set_ylabel(r"$\nu$")
-    axs[1, 0].plot(g, S["k1"], label=r"$k_1$ (k_sum)")
-    axs[1, 0].plot(g, S["k2"], label=r"$k_2$ (k_sum)")
-    axs[1, 0].plot(g, S["k_yy"], lw=0.8, label=r"$k_{yy}$ (k_sum)")
-    axs[1, 0].plot(g, S["k_xy"], lw=0.8, label=r"$|k_{xy}|$ (k_sum)")
-    if "kd1" in S:
-        axs[1, 0].plot(g, S["kd1"], "--", label=r"$k_{direct,1}$")
-        axs[1, 0].plot(g, S["kd2"], "--", label=r"$k_{direct,2}$")
-    axs[1, 0].set_ylabel("k / ks")
-    axs[1, 0].legend(fontsize=8)
-    axs[1, 1].plot(g, S["beta_sigma"], label=r"$\beta_\sigma$")
-    axs[1, 1].plot(g, S["beta_k"], label=r"$\beta_k$")
-    if "beta_kd" in S:
-        axs[1, 1].plot(g, S["beta_kd"], label=r"$\beta_{k,direct}$")
-    axs[1, 1].axhline(45, color="k", lw=0.5)
-    axs[1, 1].set_ylabel("beta (deg)")
-    axs[1, 1].legend(fontsize=8)
-    axs[1, 2].semilogy(g, S["kinetic_energy"])
-    axs[1, 2].set_ylabel("kinetic energy")
-    for ax in axs.flat:
-        ax.axvspan(ref_run["steady_from"], g.max(), color="0.9", zorder=-1)
-        ax.set_xlabel(r"strain $\gamma$")
-    fig.suptitle(f"Fig. 2: transient to the steady state, {what} {ref_run['name']} "
-                 f"(mu {ref_run['mu']:g}, kappa {ref_run['kappa']:g}, I {ref_run['I']:g}, N {ref_run['N']}); "
-                 "grey: steady window", fontsize=10)
-    save(fig, path)
+# ---------------------------------------------------------------------------
+# figdata: the CSVs the figures are drawn from
+
+def _num(v):
+    return "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else repr(float(v))
 
 
-def three_axes(series, kappa0, keys_rows, ylabels, path, title):
-    """rows of panels (one per entry of keys_rows), columns mu / kappa / I."""
-    nrow = len(keys_rows)
-    fig, axs = plt.subplots(nrow, 3, figsize=(13, 3.3 * nrow), squeeze=False)
+def write_csv(path, meta, header, rows):
+    """A CSV with '# key=value' lines first (the figure's parameters)."""
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        for k, v in meta.items():
+            f.write(f"# {k}={v}\n")
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def read_csv(path):
+    """(meta dict, list of row dicts) of a write_csv file."""
+    meta, lines = {}, []
+    with open(path, newline="") as f:
+        for line in f:
+            if line.startswith("# "):
+                k, _, v = line[2:].rstrip("\n").partition("=")
+                meta[k] = v
+            else:
+                lines.append(line)
+    return meta, list(csv.DictReader(lines))
+
+
+def write_figdata(report_dir, complete, ref_run, ref, coll, paper_case=None):
+    """Everything the figures show, as CSVs in report_dir/figdata."""
+    d = os.path.join(report_dir, FIGDATA)
+    os.makedirs(d, exist_ok=True)
+    header = RUN_PARAMETERS + [c for k in RUN_KEYS + SNAP_KEYS for c in (k, k + "_se")]
+    rows = []
+    for r in sorted(complete, key=lambda r: (r["I"], r["kappa"], r["mu"], r["name"])):
+        row = [r["name"], _num(r["mu"]), _num(r["kappa"]), _num(r["I"]), str(r["N"]), _num(r["ks"])]
+        for k in RUN_KEYS:
+            row += [_num(val(r, k)), _num(r["st"][k]["se"])] if k in r["st"] else ["", ""]
+        for k in SNAP_KEYS:
+            row += [_num(v) for v in snap(r, k)]
+        rows.append(row)
+    write_csv(os.path.join(d, "runs.csv"), {"reference": ",".join(f"{x:g}" for x in ref)}, header, rows)
+    crow = [[w] + [_num(coll[w].get(k)) for k in COLLAPSE_KEYS]
+            + ([_num(np.min(coll[w]["x"])), _num(np.max(coll[w]["x"]))] if "b" in coll[w] else ["", ""])
+            for w in ("total", "n")]
+    write_csv(os.path.join(d, "collapse.csv"), {}, ["stress"] + COLLAPSE_KEYS + ["x_min", "x_max"], crow)
+    if paper_case is not None:
+        write_transient(os.path.join(d, "fig2_transient.csv"), paper_case, "the paper's case")
+        write_transient(os.path.join(d, "fig2b_transient_reference.csv"), ref_run, "the reference run")
+    else:
+        write_transient(os.path.join(d, "fig2_transient.csv"), ref_run, "the reference run")
+        stale = os.path.join(d, "fig2b_transient_reference.csv")
+        if os.path.exists(stale):
+            os.remove(stale)
+
+
+def write_transient(path, r, what):
+    S = r["series"]
+    keys = [k for k in TRANSIENT_KEYS if k in S]
+    meta = {"what": what, "name": r["name"], "mu": f"{r['mu']:g}", "kappa": f"{r['kappa']:g}", "I": f"{r['I']:g}",
+            "N": r["N"], "steady_from": f"{r['steady_from']:g}"}
+    rows = [[_num(g)] + [_num(S[k][i]) for k in keys] for i, g in enumerate(r["strain"])]
+    write_csv(path, meta, ["strain"] + keys, rows)
+
+
+def read_runs(path):
+    """runs.csv as run dicts with the accessors' layout (st, snap) and the
+    reference (mu, kappa, I)."""
+    meta, rows = read_csv(path)
+    runs = []
+    for row in rows:
+        r = {"name": row["name"], "N": int(row["N"])}
+        r.update({k: float(row[k]) for k in ("mu", "kappa", "I", "ks")})
+        r["st"] = {k: {"mean": float(row[k]), "se": float(row[k + "_se"] or "nan")} for k in RUN_KEYS
+                   if row.get(k)}
+        r["snap"] = {k: {"mean": float(row[k]), "se": float(row[k + "_se"] or "nan"), "n": 1} for k in SNAP_KEYS
+                     if row.get(k)}
+        runs.append(r)
+    ref = tuple(float(x) for x in meta["reference"].split(","))
+    return runs, ref
+
+
+def read_collapse(path):
+    _, rows = read_csv(path)
+    coll = {}
+    for row in rows:
+        c = {k: float(row[k]) for k in COLLAPSE_KEYS if row.get(k)}
+        if row.get("x_min"):
+            c["x"] = np.array([float(row["x_min"]), float(row["x_max"])])
+        coll[row["stress"]] = c
+    return coll
+
+
+def read_transient(path):
+    meta, rows = read_csv(path)
+    cols = {k: np.array([float(row[k]) if row[k] else math.nan for row in rows]) for k in rows[0]} if rows else {}
+    return meta, cols
+
+
+# ---------------------------------------------------------------------------
+# the figures
+
+def errplot(ax, x, rs, key, marker, label, filled=True, color=None, scale=1.0):
+    """The steady means of key along a series, +-2 SE."""
+    v, e = arr(rs, key)
+    return errorbars(ax, x, v * scale, e * scale, marker=marker, filled=filled, color=color, label=label)
+
+
+def shade_steady(ax, start, end):
+    ax.axvspan(start, end, color="0.9", zorder=-1, lw=0)
+
+
+def fig_transient(meta, S, path):
+    """Fig. 2 from a transient CSV: stresses, Z, nu, k, angles, kinetic energy."""
+    g = S["strain"]
+    with styled():
+        fig, axs = figure(2, 3, TWO_COLUMN, 4.6)
+        a, b, c, d, e, f = axs.ravel()
+        a.plot(g, S["syy"], label=r"$\sigma_{yy}$")
+        a.plot(g, S["sxy"], label=r"$|\sigma_{xy}|$")
+        a.plot(g, S["st_yy"], label=r"$\sigma^t_{yy}$")
+        a.plot(g, S["st_xy"], label=r"$|\sigma^t_{xy}|$")
+        a.set_ylabel(r"stress / target $\sigma_{yy}$")
+        b.plot(g, S["Z"], label="all grains")
+        b.plot(g, S["Z_nonrattler"], label="non-rattlers")
+        b.set_ylabel("coordination number Z")
+        c.plot(g, S["nu"], color="C2")
+        c.set_ylabel(r"solid fraction $\nu$")
+        d.plot(g, S["k1"], color="C0", label=r"$k_1$")
+        d.plot(g, S["k2"], color="C1", label=r"$k_2$")
+        d.plot(g, S["k_yy"], color="C2", lw=0.7, label=r"$k_{yy}$")
+        d.plot(g, S["k_xy"], color="C3", lw=0.7, label=r"$|k_{xy}|$")
+        if "kd1" in S:
+            d.plot(g, S["kd1"], "--", color="C4", label=r"$k^{direct}_1$")
+            d.plot(g, S["kd2"], "--", color="C5", label=r"$k^{direct}_2$")
+        d.set_ylabel(r"conductivity / $k_s$")
+        e.plot(g, S["beta_sigma"], label=r"$\beta_\sigma$")
+        e.plot(g, S["beta_k"], label=r"$\beta_k$")
+        if "beta_kd" in S:
+            e.plot(g, S["beta_kd"], label=r"$\beta_{k,direct}$")
+        e.axhline(45, color="k", lw=0.5)
+        e.set_ylabel("principal angle (deg)")
+        f.plot(g, S["kinetic_energy"])
+        readable_log(f, "y")
+        f.set_ylabel("kinetic energy")
+        for ax in axs.flat:
+            shade_steady(ax, float(meta["steady_from"]), float(np.nanmax(g)))
+            ax.set_xlim(0, float(np.nanmax(g)))
+        for ax in axs[1]:
+            ax.set_xlabel(r"shear strain $\gamma$")
+        panel_letters(axs)
+        place_legends(axs, outside="top")
+        save(fig, path)
+
+
+def transient_caption(fig_id, meta):
+    return (f"Fig. {fig_id}: transient to the steady state, {meta['what']} {meta['name']} (mu {meta['mu']}, "
+            f"kappa {meta['kappa']}, I {meta['I']}, N {meta['N']}): (a) stresses over the target sigma_yy, "
+            "(b) coordination number, (c) solid fraction, (d) k_sum eigenvalues and components and k_direct, "
+            "(e) principal angles of sigma, k_sum and k_direct (line: 45 deg), (f) kinetic energy; grey: the "
+            f"steady window (from strain {meta['steady_from']})")
+
+
+def series_runs(series, kappa0):
+    """(runs, key, label, log) of the three series: mu, kappa, I."""
     mu_rs = series.get(("mu", kappa0), [])
-    for row, keys in enumerate(keys_rows):
-        for col, (rs, xk, xl, logx) in enumerate(((mu_rs, "mu", r"$\mu$", False),
-                                                   (series[("kappa",)], "kappa", r"$\kappa$", True),
-                                                   (series[("I",)], "I", "I", True))):
-            ax = axs[row, col]
-            if not rs:
-                continue
-            x = np.array([r[xk] for r in rs])
-            for (key, label, marker, filled, color) in keys:
-                if key not in rs[0]["st"]:
+    return [(rs, xk, xl, logx) for rs, (xk, xl, logx) in zip((mu_rs, series[("kappa",)], series[("I",)]),
+                                                              SERIES_AXES)]
+
+
+def three_axes(series, kappa0, keys_rows, ylabels, path):
+    """Rows of panels (one per entry of keys_rows), columns mu / kappa / I;
+    one legend per row, beside its last panel."""
+    nrow = len(keys_rows)
+    with styled():
+        fig, axs = figure(nrow, 3, TWO_COLUMN, 2.1 * nrow)
+        for row, keys in enumerate(keys_rows):
+            for col, (rs, xk, xl, logx) in enumerate(series_runs(series, kappa0)):
+                ax = axs[row, col]
+                if not rs:
+                    ax.text(0.5, 0.5, "no runs", transform=ax.transAxes, ha="center", va="center")
                     continue
-                errplot(ax, x, rs, key, marker, label, filled, color)
-            if logx:
-                ax.set_xscale("log")
-            ax.set_xlabel(xl)
-            ax.set_ylabel(ylabels[row])
-            if col == 0:
-                ax.legend(fontsize=7)
-    fig.suptitle(title, fontsize=10)
-    save(fig, path)
+                x = np.array([r[xk] for r in rs])
+                for (key, label, marker, filled, color) in keys:
+                    if key in rs[0]["st"]:
+                        errplot(ax, x, rs, key, marker, label, filled, color)
+                if logx:
+                    readable_log(ax, "x")
+                ax.set_xlabel(xl)
+                if col == 0:
+                    ax.set_ylabel(ylabels[row])
+            handles, labels = [], []
+            for ax in axs[row]:
+                for h, lab in zip(*ax.get_legend_handles_labels()):
+                    if lab not in labels:
+                        handles.append(h)
+                        labels.append(lab)
+            if handles:
+                legend_outside(axs[row, -1], "right", handles, labels)
+        panel_letters(axs)
+        save(fig, path)
 
 
-def fig_collapse(runs, series, ref, coll, path):
-    fig, axs = plt.subplots(1, 2, figsize=(12, 5))
-    groups = [(f"mu series, kappa {k[1]:g}", series[k]) for k in sorted(x for x in series if x[0] == "mu")]
+def fig_collapse(runs, series, coll, path):
+    """Fig. 6: k over ks (nu Z)^(2/3) kappa^(1/3) against the eigenstresses
+    (total, normal-force), the fitted power law and b = 2/3."""
+    groups = [(rf"$\mu$ series, $\kappa$ = {k[1]:g}", series[k]) for k in sorted(x for x in series if x[0] == "mu")]
     groups.append(("I series", series[("I",)]))
-    for ax, which, lab in ((axs[0], "total", r"$\sigma_{1,2}/\sigma_{yy}$ (total stress)"),
-                           (axs[1], "n", r"$\sigma^n_{1,2}/\sigma_{yy}$ (normal-force stress)")):
-        c = coll[which]
-        for gi, (gname, rs) in enumerate(groups):
-            if not rs:
-                continue
-            m = ["o", "s", "^", "D", "v"][gi % 5]
-            for i, filled in ((1, True), (2, False)):
-                x = np.array([val(r, f"sigma_n{i}") if which == "n" else val(r, f"sigma{i}") for r in rs])
-                y = np.array([val(r, f"k{i}") / (r["ks"] * val(r, "muZ") ** (2 / 3) * r["kappa"] ** (1 / 3)) for r in rs])
-                ax.plot(x, y, m, mfc=f"C{gi}" if filled else "white", mec=f"C{gi}", ls="none",
-                        label=gname if i == 1 else None)
-        if "b" in c:
-            xx = np.linspace(c["x"].min() * 0.95, c["x"].max() * 1.05, 50)
-            ax.plot(xx, c["C"] * xx ** c["b"], "k-", lw=1,
-                    label=f"fit: C={c['C']:.3f}, b={c['b']:.3f} (scatter {100 * c['scatter']:.1f} %)")
-            ax.plot(xx, c["C_23"] * xx ** (2 / 3), "k--", lw=1,
-                    label=f"b=2/3: C={c['C_23']:.3f} (scatter {100 * c['scatter_23']:.1f} %)")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(lab)
-        ax.set_ylabel(r"$k_{1,2} / (k_s (\nu Z)^{2/3} \kappa^{1/3})$")
-        ax.legend(fontsize=7)
-    fig.suptitle("Fig. 6: eq. 14 collapse (filled: major 1, open: minor 2)", fontsize=10)
-    save(fig, path)
+    with styled():
+        fig, axs = figure(1, 2, TWO_COLUMN, 3.0)
+        for ax, which, lab in ((axs[0, 0], "total", r"$\sigma_{1,2}/\sigma_{yy}$ (total stress)"),
+                               (axs[0, 1], "n", r"$\sigma^n_{1,2}/\sigma_{yy}$ (normal-force stress)")):
+            c = coll[which]
+            for gi, (gname, rs) in enumerate(groups):
+                if not rs:
+                    continue
+                m = ["o", "s", "^", "D", "v"][gi % 5]
+                for i, filled in ((1, True), (2, False)):
+                    x = np.array([val(r, f"sigma_n{i}") if which == "n" else val(r, f"sigma{i}") for r in rs])
+                    y = np.array([val(r, f"k{i}") / (r["ks"] * val(r, "muZ") ** (2 / 3) * r["kappa"] ** (1 / 3))
+                                  for r in rs])
+                    ax.plot(x, y, m, mfc=f"C{gi}" if filled else "white", mec=f"C{gi}", ls="none",
+                            label=gname if i == 1 and which == "total" else None)  # symbols: legend of (a)
+            if "b" in c:
+                xx = np.geomspace(c["x"].min() * 0.95, c["x"].max() * 1.05, 50)
+                ax.plot(xx, c["C"] * xx ** c["b"], "k-", lw=0.8,
+                        label=f"fit: C = {c['C']:.3f}, b = {c['b']:.3f} (scatter {100 * c['scatter']:.1f} %)")
+                ax.plot(xx, c["C_23"] * xx ** (2 / 3), "k--", lw=0.8,
+                        label=f"b = 2/3: C = {c['C_23']:.3f} (scatter {100 * c['scatter_23']:.1f} %)")
+            readable_log(ax, "x")
+            readable_log(ax, "y")
+            ax.set_xlabel(lab)
+            ax.set_ylabel(r"$k_{1,2} / (k_s (\nu Z)^{2/3} \kappa^{1/3})$")
+        panel_letters(axs)
+        place_legends(axs, outside="top")
+        save(fig, path)
+
+
+def eigenvalue_keys():
+    """Legend entries for the filled / open convention (black, no line)."""
+    from matplotlib.lines import Line2D
+
+    return ([Line2D([], [], marker="o", ls="none", color="k"), Line2D([], [], marker="o", ls="none", color="k",
+                                                                      mfc="white")],
+            ["eigenvalue 1 (filled)", "eigenvalue 2 (open)"])
 
 
 def panel_direct_vs_sum(ax, runs):
@@ -130,40 +306,33 @@ def panel_direct_vs_sum(ax, runs):
     for i, filled in ((1, True), (2, False)):
         x, ex = arr(kr, f"k{i}")
         y, ey = arr(kr, f"kd{i}")
-        ax.errorbar(x, y, xerr=ex, yerr=ey, fmt="o", mfc="C0" if filled else "white", mec="C0", ecolor="C0",
-                    label=f"eigenvalue {i}, total flux")
+        errorbars(ax, x, y, ey, xse=ex, marker="o", ls="none", filled=filled, color="C0")
         y, ey = arr(kr, f"kdc{i}")
-        ax.errorbar(x, y, xerr=ex, yerr=ey, fmt="s", mfc="C1" if filled else "white", mec="C1", ecolor="C1",
-                    label=f"eigenvalue {i}, conductive flux", ms=4)
+        errorbars(ax, x, y, ey, xse=ex, marker="s", ls="none", filled=filled, color="C1", ms=3)
     lim = [min(ax.get_xlim()[0], ax.get_ylim()[0]), max(ax.get_xlim()[1], ax.get_ylim()[1])]
-    ax.plot(lim, lim, "k-", lw=0.7, label="k_direct = k_sum")
-    ax.set_xlabel("k_sum eigenvalue / ks")
-    ax.set_ylabel("k_direct eigenvalue / ks")
-    ax.legend(fontsize=7)
-    ax.set_title("every run")
+    ax.plot(lim, lim, "k-", lw=0.6, zorder=-1)  # k_direct = k_sum; symbols as in the ratio panels
+    ax.set_xlabel(r"$k^{sum}$ eigenvalue / $k_s$")
+    ax.set_ylabel(r"$k^{direct}$ eigenvalue / $k_s$")
 
 
 def panel_ratio(ax, rs, xk, xl, logx):
     """k_direct / k_sum of the runs (total, conductive) and of the steady
-    snapshot networks along one series."""
+    snapshot networks along one series (filled: eigenvalue 1, open: 2)."""
     rs = [r for r in rs if "ratio1" in r["st"]]
     if not rs:
         return
     x = np.array([r[xk] for r in rs])
-    errplot(ax, x, rs, "ratio1", "o", r"$k_{direct,1}/k_1$", True, "C0")
-    errplot(ax, x, rs, "ratio2", "o", r"$k_{direct,2}/k_2$", False, "C0")
-    errplot(ax, x, rs, "ratio_c1", "s", r"conductive $k_{direct,1}/k_1$", True, "C1")
-    errplot(ax, x, rs, "ratio_c2", "s", r"conductive $k_{direct,2}/k_2$", False, "C1")
     for i, filled in ((1, True), (2, False)):
+        errplot(ax, x, rs, f"ratio{i}", "o", "total flux" if i == 1 else None, filled, "C0")
+        errplot(ax, x, rs, f"ratio_c{i}", "s", "conductive flux" if i == 1 else None, filled, "C1")
         v = np.array([snap(r, f"snap_ratio{i}") for r in rs])
-        ax.errorbar(x, v[:, 0], yerr=v[:, 1], marker="D", ls=":", color="C2", mfc="C2" if filled else "white",
-                    capsize=2, ms=5, label=f"steady network (snapshots), eigenvalue {i}")
+        if np.any(np.isfinite(v[:, 0])):
+            errorbars(ax, x, v[:, 0], v[:, 1], marker="D", ls=":", color="C2", filled=filled,
+                      label="steady network (snapshots)" if i == 1 else None)
     ax.axhline(1, color="k", lw=0.5)
     if logx:
-        ax.set_xscale("log")
+        readable_log(ax, "x")
     ax.set_xlabel(xl)
-    ax.set_ylabel("k_direct / k_sum")
-    ax.legend(fontsize=7)
 
 
 def panel_advection(ax, rs, xk, xl, logx, title):
@@ -175,68 +344,114 @@ def panel_advection(ax, rs, xk, xl, logx, title):
     for ax_, m in (("x", "o"), ("y", "s"), ("z", "^")):
         errplot(ax, x, rs, f"adv_{ax_}", m, f"gradient along {ax_}")
     if logx:
-        ax.set_xscale("log")
+        readable_log(ax, "x")
     ax.set_xlabel(xl)
-    ax.set_ylabel(r"$q_{adv}/(q_{cond}+q_{adv})$ along G")
-    ax.legend(fontsize=7)
-    ax.set_title(title(rs[0]))
+    ax.set_title(title(rs[0]), fontsize=7)
 
 
 def fig_direct(runs, series, kappa0, path):
-    fig, axs = plt.subplots(2, 3, figsize=(14, 8))
-    panel_direct_vs_sum(axs[0, 0], runs)
-    mu_rs = series.get(("mu", kappa0), [])
-    panel_ratio(axs[0, 1], mu_rs, "mu", r"$\mu$", False)
-    panel_ratio(axs[0, 2], series[("kappa",)], "kappa", r"$\kappa$", True)
-    panel_ratio(axs[1, 0], series[("I",)], "I", "I", True)
-    panel_advection(axs[1, 1], series[("I",)], "I", "I", True,
-                    lambda r: f"advective share (mu {r['mu']:g}, kappa {r['kappa']:g})")
-    panel_advection(axs[1, 2], mu_rs, "mu", r"$\mu$", False,
-                    lambda r: f"advective share (kappa {kappa0:g}, I {r['I']:g})")
-    fig.suptitle("New: direct conductivity (flux over imposed gradient) vs the conductance sum k_sum", fontsize=10)
-    save(fig, path)
+    """k_direct / k_sum along the three series (top row, one legend), every
+    run's eigenvalues against each other and the advective share (bottom)."""
+    (mu_rs, _, mu_l, _), (ka_rs, _, ka_l, _), (i_rs, _, i_l, _) = series_runs(series, kappa0)
+    with styled():
+        fig, axs = figure(2, 3, TWO_COLUMN, 4.6)
+        panel_ratio(axs[0, 0], mu_rs, "mu", mu_l, False)
+        panel_ratio(axs[0, 1], ka_rs, "kappa", ka_l, True)
+        panel_ratio(axs[0, 2], i_rs, "I", i_l, True)
+        axs[0, 0].set_ylabel(r"$k^{direct} / k^{sum}$")
+        handles, labels = axs[0, 0].get_legend_handles_labels()
+        proxies, names = eigenvalue_keys()
+        if handles:
+            legend_outside(axs[0, 2], "right", handles + proxies, labels + names)
+        panel_direct_vs_sum(axs[1, 0], runs)
+        panel_advection(axs[1, 1], i_rs, "I", i_l, True,
+                        lambda r: rf"$\mu$ = {r['mu']:g}, $\kappa$ = {r['kappa']:g}")
+        panel_advection(axs[1, 2], mu_rs, "mu", mu_l, False,
+                        lambda r: rf"$\kappa$ = {kappa0:g}, I = {r['I']:g}")
+        axs[1, 1].set_ylabel(r"$q_{adv}/(q_{cond}+q_{adv})$ along G")
+        if axs[1, 2].get_legend_handles_labels()[0]:
+            legend_outside(axs[1, 2], "right")
+        panel_letters(axs)
+        save(fig, path)
 
 
-def make_figures(report_dir, complete, series, ref_run, ref, coll):
-    """Every figure into report_dir: [(file name, caption)] in report order."""
-    figs = []
+def draw_figures(report_dir):
+    """Every figure of report_dir from its figdata CSVs: [(file name,
+    caption)] in report order."""
+    d = os.path.join(report_dir, FIGDATA)
     out = lambda fn: os.path.join(report_dir, fn)  # noqa: E731
-    # the paper's Fig. 2 is at I = 0.01 (mu 0.4, kappa 1e-3); the reference run (I 0.1) beside it
-    paper2 = [r for r in series[("I",)] if close(r["I"], 0.01)]
-    if paper2:
-        fig_transient(paper2[0], out("fig2_transient.png"), "paper's case")
-        figs.append(("fig2_transient.png", "Fig. 2: transient to the steady state (the paper's case, I = 0.01)"))
-        fig_transient(ref_run, out("fig2b_transient_reference.png"))
-        figs.append(("fig2b_transient_reference.png", "Fig. 2b: transient of the reference run (I = 0.1)"))
-    else:
-        fig_transient(ref_run, out("fig2_transient.png"))
-        figs.append(("fig2_transient.png", "Fig. 2: transient to the steady state (reference run)"))
-    k0 = ref[1]
+    runs, ref = read_runs(os.path.join(d, "runs.csv"))
+    coll = read_collapse(os.path.join(d, "collapse.csv"))
+    series = group_series(runs, ref)
+    k0 = float(f"{ref[1]:.6g}")
+    figs = []
+    for fn, fig_id in (("fig2_transient", "2"), ("fig2b_transient_reference", "2b")):
+        p = os.path.join(d, fn + ".csv")
+        if os.path.exists(p):
+            meta, S = read_transient(p)
+            fig_transient(meta, S, out(fn + ".png"))
+            figs.append((fn + ".png", transient_caption(fig_id, meta)))
     three_axes(series, k0, [
-        [("k1", "$k_1$ (k_sum)", "o", True, "C0"), ("k2", "$k_2$ (k_sum)", "o", False, "C0")],
-        [("sigma1", r"$\sigma_1$/$\sigma_{yy}$", "s", True, "C3"), ("sigma2", r"$\sigma_2$/$\sigma_{yy}$", "s", False, "C3")]],
-        ["k / ks", r"$\sigma$ / $\sigma_{yy}$ target"], out("fig3_k_sigma.png"),
-        f"Fig. 3: eigenconductivities and eigenstresses vs mu (I {ref[2]:g}, kappa {k0:g}), "
-        f"kappa (mu {ref[0]:g}, I {ref[2]:g}), I (mu {ref[0]:g}, kappa {k0:g}); bars: 1 SE")
-    figs.append(("fig3_k_sigma.png", "Fig. 3: k1, k2 and sigma1, sigma2 vs mu, kappa, I"))
+        [("k1", "$k_1$", "o", True, "C0"), ("k2", "$k_2$", "o", False, "C0")],
+        [("sigma1", r"$\sigma_1$", "s", True, "C3"), ("sigma2", r"$\sigma_2$", "s", False, "C3")]],
+        [r"$k^{sum}$ eigenvalue / $k_s$", r"eigenstress / target $\sigma_{yy}$"], out("fig3_k_sigma.png"))
+    figs.append(("fig3_k_sigma.png",
+                 f"Fig. 3: eigenconductivities k1, k2 of k_sum (a-c) and eigenstresses sigma1, sigma2 (d-f) vs mu "
+                 f"(I {ref[2]:g}, kappa {k0:g}), kappa (mu {ref[0]:g}, I {ref[2]:g}) and I (mu {ref[0]:g}, "
+                 f"kappa {k0:g}); {BARS}"))
     three_axes(series, k0, [[("nu", r"$\nu$", "o", True, "C2")],
-                            [("Z", "Z (all grains)", "o", True, "C4"), ("Z_nonrattler", "Z (non-rattlers)", "s", False, "C4")]],
-               [r"$\nu$", "Z"], out("fig4_nu_Z.png"),
-               "Fig. 4: solid fraction and coordination number vs mu, kappa, I; bars: 1 SE")
-    figs.append(("fig4_nu_Z.png", "Fig. 4: nu and Z vs mu, kappa, I"))
+                            [("Z", "Z (all grains)", "o", True, "C4"),
+                             ("Z_nonrattler", "Z (non-rattlers)", "s", False, "C4")]],
+               [r"solid fraction $\nu$", "coordination number Z"], out("fig4_nu_Z.png"))
+    figs.append(("fig4_nu_Z.png", f"Fig. 4: solid fraction nu (a-c) and coordination number Z (d-f) vs mu, "
+                                  f"kappa, I; {BARS}"))
     three_axes(series, k0, [[("sigma1", r"$\sigma_1$", "o", True, "k"), ("sn_on1", r"$\sigma^n_1$", "s", True, "C0"),
                              ("st_on1", r"$\sigma^t_1$", "^", True, "C1"),
                              ("sigma2", r"$\sigma_2$", "o", False, "k"), ("sn_on2", r"$\sigma^n_2$", "s", False, "C0"),
                              ("st_on2", r"$\sigma^t_2$", "^", False, "C1")],
                             [("st_xy_share", r"$\sigma^t_{xy}/\sigma_{xy}$", "o", True, "C1"),
                              ("st_yy_share", r"$\sigma^t_{yy}/\sigma_{yy}$", "s", True, "C2")]],
-               [r"eigenstress / $\sigma_{yy}$", "tangential share"], out("fig5_sigma_split.png"),
-               "Fig. 5: eigenstresses split into normal-force and tangential-force parts (projections on the "
-               "principal axes of sigma); bars: 1 SE")
-    figs.append(("fig5_sigma_split.png", "Fig. 5: sigma = sigma^n + sigma^t vs mu, kappa, I"))
-    fig_collapse(complete, series, ref, coll, out("fig6_collapse.png"))
-    figs.append(("fig6_collapse.png", "Fig. 6: eq. 14 with the total stress (left) and with sigma^n (right)"))
-    if any("kd1" in r["st"] for r in complete):
-        fig_direct(complete, series, k0, out("fig7_k_direct.png"))
-        figs.append(("fig7_k_direct.png", "New: k_direct vs k_sum, their ratio vs mu, kappa, I, advective share"))
+               [r"eigenstress / $\sigma_{yy}$", "tangential share"], out("fig5_sigma_split.png"))
+    figs.append(("fig5_sigma_split.png",
+                 "Fig. 5: sigma = sigma^n + sigma^t vs mu, kappa, I: the eigenstresses split into normal-force and "
+                 "tangential-force parts (projections on the principal axes of sigma) (a-c) and the tangential "
+                 f"shares of sigma_xy and sigma_yy (d-f); {BARS}"))
+    fig_collapse(runs, series, coll, out("fig6_collapse.png"))
+    figs.append(("fig6_collapse.png", "Fig. 6: eq. 14 with the total stress (a) and with sigma^n (b); filled "
+                                      "symbols: major eigenvalue 1, open: minor 2 (symbols as in the legend of (a))"))
+    if any("kd1" in r["st"] for r in runs):
+        fig_direct(runs, series, k0, out("fig7_k_direct.png"))
+        figs.append(("fig7_k_direct.png",
+                     "Fig. 7: direct conductivity (flux over imposed gradient) against the conductance sum k_sum: "
+                     "k_direct / k_sum of the runs (total and conductive flux) and of the steady snapshot networks "
+                     f"vs mu, kappa, I (a-c), every run's eigenvalues (d; line: k_direct = k_sum), the advective share of the flux along "
+                     f"each gradient vs I (e) and mu (f); {BARS}"))
     return figs
+
+
+def make_figures(report_dir, complete, series, ref_run, ref, coll):
+    """Every figure into report_dir, drawn from the figdata CSVs written
+    first: [(file name, caption)] in report order."""
+    # the paper's Fig. 2 is at I = 0.01 (mu 0.4, kappa 1e-3); the reference run (I 0.1) beside it
+    paper2 = [r for r in series[("I",)] if close(r["I"], 0.01)]
+    write_figdata(report_dir, complete, ref_run, ref, coll, paper2[0] if paper2 else None)
+    return draw_figures(report_dir)
+
+
+def main(argv=None):
+    """Redraw the figures of a report folder from its figdata CSVs."""
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1 or argv[0].startswith("-"):
+        print("usage: python3 -m granheat_report.figures REPORT_DIR  (redraws REPORT_DIR/fig*.png from "
+              "REPORT_DIR/figdata/*.csv)", file=sys.stderr)
+        return 2
+    if not os.path.exists(os.path.join(argv[0], FIGDATA, "runs.csv")):
+        print(f"figures: {os.path.join(argv[0], FIGDATA, 'runs.csv')}: no such file", file=sys.stderr)
+        return 2
+    for fn, _ in draw_figures(argv[0]):
+        print(os.path.join(argv[0], fn))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -218,9 +218,11 @@ def thermal_lag_line(lr, r0):
 
 
 def figures_section(figs):
+    """Each figure under its number, its caption below it."""
     L = ["## Figures\n"]
     for fn, cap in figs:
-        L.append(f"### {cap}\n\n![{cap}]({fn})\n")
+        number, _, _ = cap.partition(":")
+        L.append(f"### {number}\n\n![{number}]({fn})\n\n*{cap}.*\n")
     return L
 
 
