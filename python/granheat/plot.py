@@ -68,7 +68,7 @@ def timeseries_panel(run, fig=None, steady_from=None):
             fig.tight_layout()
         style.panel_letters(axes)
         style.place_legends(axes, outside="top")
-        fig.canvas.draw()  # tick labels take the style's sizes
+        fig.draw_without_rendering()  # tick labels take the style's sizes
     return fig
 
 

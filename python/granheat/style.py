@@ -85,6 +85,7 @@ def errorbars(ax, x, y, se, xse=None, marker="o", filled=True, color=None, ls="-
     """Points with +- ERROR_SE standard errors (caps; the bars drawn over the
     marker face so that a bar shorter than the marker still shows). Open
     markers when filled is False. Returns the ErrorbarContainer."""
+    kw.setdefault("capsize", RC["errorbar.capsize"])
     y = np.asarray(y, dtype=float)
     yerr = None if se is None else ERROR_SE * np.asarray(se, dtype=float)
     xerr = None if xse is None else ERROR_SE * np.asarray(xse, dtype=float)
@@ -186,6 +187,11 @@ def readable_log(ax, which="x", min_ticks=3):
 # ---------------------------------------------------------------------------
 # legends
 
+def _lay_out(fig):
+    """Lay fig out and place its texts as a draw would, without rasterising."""
+    fig.draw_without_rendering()
+
+
 def _data_points(ax, per_segment=12):
     """Every drawn data point of ax (lines with their segments sampled,
     errorbar bars, scatter offsets) in axes coordinates, inside the axes."""
@@ -238,23 +244,25 @@ def legend_covers_data(ax, renderer=None):
     if legend is None:
         return False
     if renderer is None:
-        ax.figure.canvas.draw()
+        _lay_out(ax.figure)
         renderer = ax.figure.canvas.get_renderer()
     x0, y0, x1, y1 = _legend_box(ax, legend, renderer, pad=0.0)
     pts = _data_points(ax)
     return bool(np.any((pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)))
 
 
-def place_legend(ax, outside="right", headroom=(1.0, 1.25, 1.5), **legend_kw):
+def place_legend(ax, outside="right", headroom=(1.0, 1.25, 1.5), drawn=False, **legend_kw):
     """A legend for ax where it covers no data: the first free corner (one
     column, then two), then with the y range raised by headroom factors,
     else outside the axes (outside="right": beside it, "top": above it).
-    Returns the legend (None without labelled artists)."""
+    drawn: the figure has been drawn with its final layout. Returns the
+    legend (None without labelled artists)."""
     handles, labels = ax.get_legend_handles_labels()
     if not handles:
         return None
     fig = ax.figure
-    fig.canvas.draw()
+    if not drawn:
+        _lay_out(fig)
     renderer = fig.canvas.get_renderer()
     ncols = (1, 2) if len(handles) > 2 else (1,)
     y0, y1 = ax.get_ylim()
@@ -280,19 +288,17 @@ def place_legends(axes, outside="right", passes=3, **legend_kw):
     data once the whole figure is laid out (a legend placed outside one
     axes, or a panel letter, shrinks the others). Call it after everything
     else is drawn, panel letters included."""
-    axes = [ax for ax in np.ravel(axes) if ax.get_legend_handles_labels()[0]]
-    for ax in axes:
-        place_legend(ax, outside=outside, **legend_kw)
-    for _ in range(passes - 1):
-        if not axes:
-            break
-        axes[0].figure.canvas.draw()
-        renderer = axes[0].figure.canvas.get_renderer()
-        moved = [ax for ax in axes if legend_covers_data(ax, renderer)]
+    moved = [ax for ax in np.ravel(axes) if ax.get_legend_handles_labels()[0]]
+    for _ in range(passes):
         if not moved:
             break
+        fig = moved[0].figure
+        _lay_out(fig)  # one layout for all: a legend inside its axes does not change it
         for ax in moved:
-            place_legend(ax, outside=outside, **legend_kw)
+            place_legend(ax, outside=outside, drawn=True, **legend_kw)
+        _lay_out(fig)
+        renderer = fig.canvas.get_renderer()
+        moved = [ax for ax in moved if legend_covers_data(ax, renderer)]
 
 
 def legend_outside(ax, where="right", handles=None, labels=None, **legend_kw):
@@ -355,7 +361,7 @@ def _drawn_ticklabels(ax, axis):
 
 def labelled_ticks(ax, which="x"):
     """The texts of the drawn tick labels of ax's x or y axis."""
-    ax.figure.canvas.draw()
+    _lay_out(ax.figure)
     return [t.get_text() for t in _drawn_ticklabels(ax, ax.xaxis if which == "x" else ax.yaxis)]
 
 
@@ -364,7 +370,7 @@ def clipped_labels(fig, tol=0.5, drawn=False):
     legends) that reach outside the figure as it is saved (drawn: fig has
     been drawn since its last change)."""
     if not drawn:
-        fig.canvas.draw()
+        _lay_out(fig)
     renderer = fig.canvas.get_renderer()
     fb = fig.bbox
     return [name for name, bb in _text_boxes(fig, renderer)
@@ -374,7 +380,7 @@ def clipped_labels(fig, tol=0.5, drawn=False):
 def overlapping_ticklabels(fig, drawn=False):
     """Names of axes whose neighbouring tick labels overlap."""
     if not drawn:
-        fig.canvas.draw()
+        _lay_out(fig)
     renderer = fig.canvas.get_renderer()
     out = []
     for i, ax in enumerate(fig.axes):

@@ -20,12 +20,11 @@ import matplotlib
 import numpy as np
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402,F401 (pyplot after the backend)
 
 from . import granheat_package  # noqa: E402,F401 (puts python/ on the path)
 from granheat.style import TWO_COLUMN, errorbars, figure, legend_outside, panel_letters, place_legends  # noqa: E402
 from granheat.style import readable_log, styled  # noqa: E402
-from granheat.style import save as save_styled  # noqa: E402
+from granheat.style import DPI as STYLE_DPI, save as save_styled  # noqa: E402
 
 from .runs import arr, close, group_series, snap, val  # noqa: E402
 
@@ -44,9 +43,12 @@ SERIES_AXES = (("mu", r"friction $\mu$", False), ("kappa", r"stiffness $\kappa$"
 BARS = "error bars: ±2 SE (autocorrelation-corrected); where none shows it is shorter than the symbol"
 
 
+DPI = STYLE_DPI  # of the PNGs (the tests lower it: rasterising is most of their time)
+
+
 def save(fig, path):
     """Save a figure (also used by studies.py): granheat.style.save."""
-    save_styled(fig, path)
+    save_styled(fig, path, dpi=DPI)
 
 
 # ---------------------------------------------------------------------------
@@ -206,6 +208,7 @@ def fig_transient(meta, S, path):
         panel_letters(axs)
         place_legends(axs, outside="top")
         save(fig, path)
+    return fig
 
 
 def transient_caption(fig_id, meta):
@@ -254,6 +257,7 @@ def three_axes(series, kappa0, keys_rows, ylabels, path):
                 legend_outside(axs[row, -1], "right", handles, labels)
         panel_letters(axs)
         save(fig, path)
+    return fig
 
 
 def fig_collapse(runs, series, coll, path):
@@ -289,6 +293,7 @@ def fig_collapse(runs, series, coll, path):
         panel_letters(axs)
         place_legends(axs, outside="top")
         save(fig, path)
+    return fig
 
 
 def eigenvalue_keys():
@@ -373,59 +378,65 @@ def fig_direct(runs, series, kappa0, path):
             legend_outside(axs[1, 2], "right")
         panel_letters(axs)
         save(fig, path)
+    return fig
 
 
-def draw_figures(report_dir):
+# rows of the series figures: (key, legend label, marker, filled, colour)
+FIG3_ROWS = [[("k1", "$k_1$", "o", True, "C0"), ("k2", "$k_2$", "o", False, "C0")],
+             [("sigma1", r"$\sigma_1$", "s", True, "C3"), ("sigma2", r"$\sigma_2$", "s", False, "C3")]]
+FIG4_ROWS = [[("nu", r"$\nu$", "o", True, "C2")],
+             [("Z", "Z (all grains)", "o", True, "C4"), ("Z_nonrattler", "Z (non-rattlers)", "s", False, "C4")]]
+FIG5_ROWS = [[("sigma1", r"$\sigma_1$", "o", True, "k"), ("sn_on1", r"$\sigma^n_1$", "s", True, "C0"),
+              ("st_on1", r"$\sigma^t_1$", "^", True, "C1"), ("sigma2", r"$\sigma_2$", "o", False, "k"),
+              ("sn_on2", r"$\sigma^n_2$", "s", False, "C0"), ("st_on2", r"$\sigma^t_2$", "^", False, "C1")],
+             [("st_xy_share", r"$\sigma^t_{xy}/\sigma_{xy}$", "o", True, "C1"),
+              ("st_yy_share", r"$\sigma^t_{yy}/\sigma_{yy}$", "s", True, "C2")]]
+
+
+def draw_figures(report_dir, drawn=None):
     """Every figure of report_dir from its figdata CSVs: [(file name,
-    caption)] in report order."""
+    caption)] in report order; drawn (a dict), when given, gets the
+    matplotlib Figure of every file name (for tests)."""
     d = os.path.join(report_dir, FIGDATA)
-    out = lambda fn: os.path.join(report_dir, fn)  # noqa: E731
     runs, ref = read_runs(os.path.join(d, "runs.csv"))
     coll = read_collapse(os.path.join(d, "collapse.csv"))
     series = group_series(runs, ref)
     k0 = float(f"{ref[1]:.6g}")
     figs = []
-    for fn, fig_id in (("fig2_transient", "2"), ("fig2b_transient_reference", "2b")):
-        p = os.path.join(d, fn + ".csv")
+
+    def add(fn, draw, caption):
+        fig = draw(os.path.join(report_dir, fn))
+        if drawn is not None:
+            drawn[fn] = fig
+        figs.append((fn, caption))
+
+    for name, fig_id in (("fig2_transient", "2"), ("fig2b_transient_reference", "2b")):
+        p = os.path.join(d, name + ".csv")
         if os.path.exists(p):
             meta, S = read_transient(p)
-            fig_transient(meta, S, out(fn + ".png"))
-            figs.append((fn + ".png", transient_caption(fig_id, meta)))
-    three_axes(series, k0, [
-        [("k1", "$k_1$", "o", True, "C0"), ("k2", "$k_2$", "o", False, "C0")],
-        [("sigma1", r"$\sigma_1$", "s", True, "C3"), ("sigma2", r"$\sigma_2$", "s", False, "C3")]],
-        [r"$k^{sum}$ eigenvalue / $k_s$", r"eigenstress / target $\sigma_{yy}$"], out("fig3_k_sigma.png"))
-    figs.append(("fig3_k_sigma.png",
-                 f"Fig. 3: eigenconductivities k1, k2 of k_sum (a-c) and eigenstresses sigma1, sigma2 (d-f) vs mu "
-                 f"(I {ref[2]:g}, kappa {k0:g}), kappa (mu {ref[0]:g}, I {ref[2]:g}) and I (mu {ref[0]:g}, "
-                 f"kappa {k0:g}); {BARS}"))
-    three_axes(series, k0, [[("nu", r"$\nu$", "o", True, "C2")],
-                            [("Z", "Z (all grains)", "o", True, "C4"),
-                             ("Z_nonrattler", "Z (non-rattlers)", "s", False, "C4")]],
-               [r"solid fraction $\nu$", "coordination number Z"], out("fig4_nu_Z.png"))
-    figs.append(("fig4_nu_Z.png", f"Fig. 4: solid fraction nu (a-c) and coordination number Z (d-f) vs mu, "
-                                  f"kappa, I; {BARS}"))
-    three_axes(series, k0, [[("sigma1", r"$\sigma_1$", "o", True, "k"), ("sn_on1", r"$\sigma^n_1$", "s", True, "C0"),
-                             ("st_on1", r"$\sigma^t_1$", "^", True, "C1"),
-                             ("sigma2", r"$\sigma_2$", "o", False, "k"), ("sn_on2", r"$\sigma^n_2$", "s", False, "C0"),
-                             ("st_on2", r"$\sigma^t_2$", "^", False, "C1")],
-                            [("st_xy_share", r"$\sigma^t_{xy}/\sigma_{xy}$", "o", True, "C1"),
-                             ("st_yy_share", r"$\sigma^t_{yy}/\sigma_{yy}$", "s", True, "C2")]],
-               [r"eigenstress / $\sigma_{yy}$", "tangential share"], out("fig5_sigma_split.png"))
-    figs.append(("fig5_sigma_split.png",
-                 "Fig. 5: sigma = sigma^n + sigma^t vs mu, kappa, I: the eigenstresses split into normal-force and "
-                 "tangential-force parts (projections on the principal axes of sigma) (a-c) and the tangential "
-                 f"shares of sigma_xy and sigma_yy (d-f); {BARS}"))
-    fig_collapse(runs, series, coll, out("fig6_collapse.png"))
-    figs.append(("fig6_collapse.png", "Fig. 6: eq. 14 with the total stress (a) and with sigma^n (b); filled "
-                                      "symbols: major eigenvalue 1, open: minor 2 (symbols as in the legend of (a))"))
+            add(name + ".png", lambda path: fig_transient(meta, S, path), transient_caption(fig_id, meta))
+    add("fig3_k_sigma.png", lambda path: three_axes(series, k0, FIG3_ROWS, [
+        r"$k^{sum}$ eigenvalue / $k_s$", r"eigenstress / target $\sigma_{yy}$"], path),
+        f"Fig. 3: eigenconductivities k1, k2 of k_sum (a-c) and eigenstresses sigma1, sigma2 (d-f) vs mu "
+        f"(I {ref[2]:g}, kappa {k0:g}), kappa (mu {ref[0]:g}, I {ref[2]:g}) and I (mu {ref[0]:g}, kappa {k0:g}); "
+        f"{BARS}")
+    add("fig4_nu_Z.png", lambda path: three_axes(series, k0, FIG4_ROWS, [
+        r"solid fraction $\nu$", "coordination number Z"], path),
+        f"Fig. 4: solid fraction nu (a-c) and coordination number Z (d-f) vs mu, kappa, I; {BARS}")
+    add("fig5_sigma_split.png", lambda path: three_axes(series, k0, FIG5_ROWS, [
+        r"eigenstress / $\sigma_{yy}$", "tangential share"], path),
+        "Fig. 5: sigma = sigma^n + sigma^t vs mu, kappa, I: the eigenstresses split into normal-force and "
+        "tangential-force parts (projections on the principal axes of sigma) (a-c) and the tangential shares of "
+        f"sigma_xy and sigma_yy (d-f); {BARS}")
+    add("fig6_collapse.png", lambda path: fig_collapse(runs, series, coll, path),
+        "Fig. 6: eq. 14 with the total stress (a) and with sigma^n (b); filled symbols: major eigenvalue 1, open: "
+        "minor 2 (symbols as in the legend of (a))")
     if any("kd1" in r["st"] for r in runs):
-        fig_direct(runs, series, k0, out("fig7_k_direct.png"))
-        figs.append(("fig7_k_direct.png",
-                     "Fig. 7: direct conductivity (flux over imposed gradient) against the conductance sum k_sum: "
-                     "k_direct / k_sum of the runs (total and conductive flux) and of the steady snapshot networks "
-                     f"vs mu, kappa, I (a-c), every run's eigenvalues (d; line: k_direct = k_sum), the advective share of the flux along "
-                     f"each gradient vs I (e) and mu (f); {BARS}"))
+        add("fig7_k_direct.png", lambda path: fig_direct(runs, series, k0, path),
+            "Fig. 7: direct conductivity (flux over imposed gradient) against the conductance sum k_sum: "
+            "k_direct / k_sum of the runs (total and conductive flux) and of the steady snapshot networks vs mu, "
+            "kappa, I (a-c), every run's eigenvalues (d; line: k_direct = k_sum), the advective share of the flux "
+            f"along each gradient vs I (e) and mu (f); {BARS}")
     return figs
 
 
