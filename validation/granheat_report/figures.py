@@ -22,9 +22,10 @@ import numpy as np
 matplotlib.use("Agg")
 
 from . import granheat_package  # noqa: E402,F401 (puts python/ on the path)
-from granheat.style import TWO_COLUMN, errorbars, figure, legend_outside, panel_letters, place_legends  # noqa: E402
-from granheat.style import readable_log, styled  # noqa: E402
-from granheat.style import DPI as STYLE_DPI, save as save_styled  # noqa: E402
+from granheat.style import DPI as STYLE_DPI  # noqa: E402
+from granheat.style import (TWO_COLUMN, errorbars, figure, legend_outside, panel_letters, place_legends,  # noqa: E402
+                            readable_log, styled)
+from granheat.style import save as save_styled  # noqa: E402
 
 from .runs import arr, close, group_series, snap, val  # noqa: E402
 
@@ -41,8 +42,6 @@ COLLAPSE_KEYS = ["C", "b", "scatter", "C_23", "scatter_23"]
 SERIES_AXES = (("mu", r"friction $\mu$", False), ("kappa", r"stiffness $\kappa$", True),
                ("I", "inertial number I", True))
 BARS = "error bars: ±2 SE (autocorrelation-corrected); where none shows it is shorter than the symbol"
-
-
 DPI = STYLE_DPI  # of the PNGs (the tests lower it: rasterising is most of their time)
 
 
