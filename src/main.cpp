@@ -133,7 +133,8 @@ int granheat_main(int argc, char** argv) {
       const granheat::Sweep sweep = granheat::load_sweep(sweep_path);
       std::tie(batch_options.shard_index, batch_options.shard_count) = granheat::parse_shard(shard);
       // One batch at a time on the sweep's outputs, from the plan to the summary.
-      const granheat::io::FileLock lock = granheat::lock_batch_output(sweep);
+      const granheat::io::FileLock lock =
+          granheat::lock_batch_output(sweep, batch_options.shard_index, batch_options.shard_count);
       granheat::BatchReport report;
       if (!summary_only) {
         granheat::install_stop_handlers();

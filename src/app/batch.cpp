@@ -18,12 +18,14 @@
 #include <list>
 #include <map>
 #include <ostream>
+#include <sstream>
 #include <thread>
 
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/run.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/core/parse.hpp"
+#include "granheat/io/atomic_file.hpp"
 #include "granheat/io/file_lock.hpp"
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/io/output_writer.hpp"
@@ -284,14 +286,32 @@ ResumeVerdict resume_verdict(const SweepRun& run, const std::string& status, boo
 
 }  // namespace
 
-io::FileLock lock_batch_output(const Sweep& sweep) {
+namespace {
+
+void create_output_dir(const Sweep& sweep) {
   std::error_code ec;
   fs::create_directories(sweep.output_dir, ec);
   if (ec || !fs::is_directory(sweep.output_dir))
     throw ConfigError("output_dir", "cannot use '" + sweep.output_dir + "' as the output directory: " +
                                         (ec ? ec.message() : std::string("not a directory")));
-  return io::FileLock::acquire((fs::path(sweep.output_dir) / "batch.lock").string(),
-                               "the batch output directory '" + sweep.output_dir + "'");
+}
+
+}  // namespace
+
+std::string batch_lock_path(const Sweep& sweep, int shard_index, int shard_count) {
+  const std::string name =
+      shard_count == 1 ? std::string("batch.lock")
+                       : "batch.shard-" + std::to_string(shard_index) + "-of-" + std::to_string(shard_count) + ".lock";
+  return (fs::path(sweep.output_dir) / name).string();
+}
+
+io::FileLock lock_batch_output(const Sweep& sweep, int shard_index, int shard_count) {
+  create_output_dir(sweep);
+  const std::string what = shard_count == 1
+                               ? "the batch output directory '" + sweep.output_dir + "'"
+                               : "shard " + std::to_string(shard_index) + "/" + std::to_string(shard_count) +
+                                     " of the batch output directory '" + sweep.output_dir + "'";
+  return io::FileLock::acquire(batch_lock_path(sweep, shard_index, shard_count), what);
 }
 
 std::vector<BatchTask> plan_batch(const Sweep& sweep, const BatchOptions& options, BatchReport& report) {
@@ -404,7 +424,7 @@ std::string record_batch_outcome(BatchReport& report, const std::string& run_nam
 
 BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log) {
   if (options.jobs < 1) throw ConfigError("--jobs", "must be at least 1");
-  const io::FileLock lock = lock_batch_output(sweep);
+  const io::FileLock lock = lock_batch_output(sweep, options.shard_index, options.shard_count);
   BatchReport report;
   const std::vector<BatchTask> tasks = plan_batch(sweep, options, report);
   for (const std::string& note : report.notes) log << "batch: " << note << "\n";
@@ -458,7 +478,20 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
   return report;
 }
 
+namespace {
+// How long a batch waits for another process's summary write to end.
+constexpr double kSummaryLockWaitSeconds = 600.0;
+}  // namespace
+
 void write_batch_summary(const Sweep& sweep, std::ostream& log) {
+  // Shards of one sweep finish at their own times and each rewrites the
+  // summary: one at a time, each reading the outputs after the previous
+  // one wrote (so the last one sees every shard's runs), and each file
+  // renamed into place whole, so a reader never sees half of one.
+  create_output_dir(sweep);
+  const fs::path dir(sweep.output_dir);
+  const io::FileLock summary_lock = io::FileLock::acquire_waiting(
+      (dir / "summary.lock").string(), "the summary of '" + sweep.output_dir + "'", kSummaryLockWaitSeconds);
   struct Row {
     std::string status;
     std::size_t samples = 0;
@@ -485,9 +518,7 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     }
   }
 
-  const io::FileLock lock = lock_batch_output(sweep);
-  const fs::path dir(sweep.output_dir);
-  std::ofstream csv(dir / "summary.csv");
+  std::ostringstream csv;
   csv << "run,status";
   for (const auto& k : sweep.swept_keys) csv << "," << k;
   csv << ",steady_samples";
@@ -511,10 +542,20 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     }
     csv << "\n";
   }
-  csv.close();
-  if (!csv) throw IoError("cannot write '" + (dir / "summary.csv").string() + "'");
+  io::AtomicFile csv_file((dir / "summary.csv").string());
+  std::fputs(csv.str().c_str(), csv_file.get());
 
-  io::Hdf5File h5 = io::Hdf5File::create((dir / "summary.h5").string());
+  // summary.h5 is written as summary.h5.tmp and renamed once closed.
+  const std::string h5_path = (dir / "summary.h5").string();
+  const std::string h5_temporary = h5_path + ".tmp";
+  struct RemoveUnlessRenamed {
+    const std::string& path;
+    bool renamed = false;
+    ~RemoveUnlessRenamed() {
+      if (!renamed) std::remove(path.c_str());
+    }
+  } h5_cleanup{h5_temporary};
+  io::Hdf5File h5 = io::Hdf5File::create(h5_temporary);
   std::string names, statuses;
   for (std::size_t r = 0; r < rows.size(); ++r) {
     names += (r ? "\n" : "") + sweep.runs[r].name;
@@ -550,9 +591,13 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     h5.write_dataset("/mean/" + c, mean, {n});
     h5.write_dataset("/stderr/" + c, err, {n});
   }
-  h5.flush();
-  log << "summary: " << (dir / "summary.csv").string() << ", " << (dir / "summary.h5").string() << " (" << rows.size()
-      << " runs, " << columns.size() << " quantities)\n";
+  h5.close();
+  if (std::rename(h5_temporary.c_str(), h5_path.c_str()) != 0)
+    throw IoError(h5_path + ": cannot rename the finished file onto it: " + std::strerror(errno));
+  h5_cleanup.renamed = true;
+  csv_file.commit();
+  log << "summary: " << (dir / "summary.csv").string() << ", " << h5_path << " (" << rows.size() << " runs, "
+      << columns.size() << " quantities)\n";
 }
 
 }  // namespace granheat

@@ -271,7 +271,7 @@ int MpiBatch::batch_main(const std::string& sweep_path, const std::string& shard
   std::vector<BatchTask> tasks;
   io::FileLock lock;  // rank 0: one batch at a time on the sweep's outputs, to the summary
   if (const int code = agree(rank_, rank_ == 0, log, [&] {
-        lock = lock_batch_output(sweep);
+        lock = lock_batch_output(sweep, options.shard_index, options.shard_count);
         tasks = plan_batch(sweep, options, report);
       }))
     return code;

@@ -6,12 +6,14 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <string>
+#include <thread>
 
 #include "granheat/core/error.hpp"
 
@@ -110,6 +112,21 @@ FileLock FileLock::acquire(const std::string& lock_path, const std::string& what
     return FileLock(state);
   }
   throw IoError("cannot lock '" + lock_path + "' of " + what + ": the lock file keeps being replaced");
+}
+
+FileLock FileLock::acquire_waiting(const std::string& lock_path, const std::string& what, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  for (;;) {
+    try {
+      return acquire(lock_path, what);
+    } catch (const IoError&) {
+      // Only "in use" is worth waiting for; the holder may also have let go
+      // between the failed flock and this check (then simply try again).
+      if (std::chrono::steady_clock::now() >= deadline) throw;
+      if (!held_elsewhere(lock_path) && std::filesystem::exists(lock_path)) throw;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 bool FileLock::held_elsewhere(const std::string& lock_path) {

@@ -46,11 +46,15 @@ std::pair<int, int> parse_shard(const std::string& text);
 
 BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostream& log);
 
-// Creates the sweep's output_dir and takes its lock (OUTPUT_DIR/batch.lock):
-// one batch at a time on a sweep's outputs; a second one gets an IoError
-// naming the lock. run_batch and write_batch_summary take it themselves; a
-// driver holds it across both (the lock is re-entrant within a process).
-io::FileLock lock_batch_output(const Sweep& sweep);
+// Creates the sweep's output_dir and takes the lock of one shard of it
+// (OUTPUT_DIR/batch.lock for the whole sweep, batch.shard-I-of-N.lock for
+// shard I/N): one batch at a time on a shard; a second one gets an IoError
+// naming the lock. Shards of one sweep run side by side (each run's own
+// output lock keeps them off each other's runs). run_batch takes it
+// itself; a driver holds it across the batch and its summary (the lock is
+// re-entrant within a process).
+io::FileLock lock_batch_output(const Sweep& sweep, int shard_index = 0, int shard_count = 1);
+std::string batch_lock_path(const Sweep& sweep, int shard_index, int shard_count);
 
 // Building blocks of run_batch, shared with the MPI batch (batch_mpi.hpp).
 //
@@ -115,6 +119,8 @@ struct RunSteadyStatistics {
 RunSteadyStatistics steady_run_statistics(const io::Hdf5File& file, double from_strain);
 
 // Writes OUTPUT_DIR/summary.csv and summary.h5 from the outputs present.
+// Under OUTPUT_DIR/summary.lock (waited for: concurrent shards take turns),
+// each file written under FILE.tmp and renamed when complete.
 void write_batch_summary(const Sweep& sweep, std::ostream& log);
 
 // Status of a run's output: "missing", "unreadable", or the output's status

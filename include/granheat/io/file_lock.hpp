@@ -32,6 +32,10 @@ class FileLock {
   // flock (ENOLCK, ENOSYS, EOPNOTSUPP) the returned lock is not held()
   // and the caller carries on unprotected.
   static FileLock acquire(const std::string& lock_path, const std::string& what);
+  // As acquire, but while another process holds the lock it retries for up
+  // to `seconds` (for short critical sections such as rewriting a summary
+  // several processes share), then throws acquire's IoError.
+  static FileLock acquire_waiting(const std::string& lock_path, const std::string& what, double seconds);
   // True if another live process holds the lock on `lock_path` (this
   // process's own locks do not count); never creates the file.
   static bool held_elsewhere(const std::string& lock_path);
