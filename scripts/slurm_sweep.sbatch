@@ -23,9 +23,31 @@
 #SBATCH --time=24:00:00
 #SBATCH --signal=TERM@120          # SIGTERM 2 min before the limit: runs checkpoint and stop cleanly
 #SBATCH --output=granheat-%A_%a.out
+#
+# The binary: $GRANHEAT if set, else build/granheat of the directory the job
+# was submitted from (the repository: under sbatch $0 is Slurm's spooled copy
+# of this script, so the script's own location says nothing), else granheat
+# on PATH (after cmake --install). A relative SWEEP is relative to that same
+# submit directory.
 set -euo pipefail
 SWEEP="${1:?usage: sbatch --array=0-N scripts/slurm_sweep.sbatch SWEEP.toml}"
-GRANHEAT="${GRANHEAT:-$(dirname "$0")/../build/granheat}"
+SUBMIT_DIR="${SLURM_SUBMIT_DIR:-$PWD}"
+cd "$SUBMIT_DIR"
+if [[ -z "${GRANHEAT:-}" ]]; then
+  if [[ -x "$SUBMIT_DIR/build/granheat" ]]; then
+    GRANHEAT="$SUBMIT_DIR/build/granheat"
+  elif command -v granheat >/dev/null 2>&1; then
+    GRANHEAT="$(command -v granheat)"
+  else
+    echo "slurm_sweep.sbatch: no granheat binary: tried \$GRANHEAT (unset), $SUBMIT_DIR/build/granheat" \
+      "(submit from the repository after building) and granheat on PATH (cmake --install)" >&2
+    exit 2
+  fi
+elif [[ ! -x "$GRANHEAT" ]]; then
+  echo "slurm_sweep.sbatch: GRANHEAT='$GRANHEAT' is not an executable file" >&2
+  exit 2
+fi
+[[ -f "$SWEEP" ]] || { echo "slurm_sweep.sbatch: sweep file '$SWEEP' not found (relative to $SUBMIT_DIR)" >&2; exit 2; }
 TASKS="${SLURM_ARRAY_TASK_COUNT:-1}"
 TASK="${SLURM_ARRAY_TASK_ID:-0}"
 # Array ids may not start at 0 (--array=1-16): shard by position in the array.
