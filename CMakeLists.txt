@@ -223,6 +223,12 @@ endif()
 set(GRANHEAT_PYTHON_INSTALL_DIR "${GRANHEAT_PYTHON_SITE}" CACHE STRING
     "Where cmake --install puts the granheat Python package (relative to the prefix)")
 install(DIRECTORY python/granheat DESTINATION ${GRANHEAT_PYTHON_INSTALL_DIR} PATTERN __pycache__ EXCLUDE)
+# The configs (PREFIX/share/granheat/configs: default.toml and scenarios/) and
+# the documentation (PREFIX/share/doc/granheat: the READMEs and docs/).
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granheat/configs)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES python/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME python_README.md)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 # MPI batch: only src/app/batch_mpi.cpp sees mpi.h, only granheat links MPI
 # (the modules, the tests and the rest stay MPI-free; HDF5 stays serial).
@@ -301,6 +307,11 @@ if(GRANHEAT_TESTS)
     set_tests_properties(PythonPackage.UnitTests PROPERTIES
       ENVIRONMENT "GRANHEAT_BINARY=$<TARGET_FILE:granheat>;MPLBACKEND=Agg")
   endif()
+  # cmake --install into a temporary prefix: the installed binary checks the
+  # installed default config, Debian's python3 imports the installed package.
+  add_test(NAME Install.PrefixHoldsBinaryConfigsDocsAndPythonPackage
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/check_install.sh ${PROJECT_BINARY_DIR} ${GRANHEAT_PYTHON_INSTALL_DIR})
+  set_tests_properties(Install.PrefixHoldsBinaryConfigsDocsAndPythonPackage PROPERTIES SKIP_RETURN_CODE 77)
   # OUT.xdmf as meshio reads it (skipped where meshio or h5py is missing).
   if(EXISTS /usr/bin/python3)
     add_test(NAME Xdmf.MeshioReadsTheSnapshots
