@@ -1,12 +1,19 @@
 #!/usr/bin/env bash
 # granheat setup: install the Debian packages it needs, build, then run or test.
 #
-#   scripts/setup.sh [run]       install missing deps, build Release in build/,
-#                                run configs/default.toml -> granheat.h5
-#   scripts/setup.sh test        install missing deps, build Release in build/,
-#                                run the unit tests (ctest)
-#   scripts/setup.sh --deps-only install missing deps and stop
+#   scripts/setup.sh [run]       install what building and running need, build
+#                                Release in build/, run configs/default.toml -> granheat.h5
+#   scripts/setup.sh test        also what the tests need (GoogleTest, scipy,
+#                                hdf5-tools); build Release in build/, run the
+#                                unit tests (ctest)
+#   scripts/setup.sh dev         also the developer tools (clang, clang-tidy,
+#                                clang-format, cppcheck, sanitizer runtimes,
+#                                lammps, meshio, paraview, xvfb, slurm-wlm,
+#                                munge: the quality gates and the checks that
+#                                use other programs); then as test
+#   scripts/setup.sh MODE --deps-only   install MODE's missing packages and stop
 #
+# Each mode installs its own packages and those of the modes above it.
 # Idempotent: only missing packages are installed ('apt-get update' only when
 # something is missing). Installing needs root; without root and with
 # everything present it just builds. Environment: BUILD_DIR (default build),
@@ -17,29 +24,37 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${BUILD_DIR:-build}"
 JOBS="${JOBS:-$(nproc 2>/dev/null || echo 2)}"
 
-# Everything a developer or CI needs: toolchain, libraries, quality tools
-# (clang, clang-tidy, clang-format, cppcheck, sanitizer/fuzzer runtimes,
-# OpenMP for clang) and the Python post-processing stack.
-PACKAGES=(
-  build-essential cmake g++
+# Building and running: the toolchain, the libraries, the OpenMP runtime
+# (GCC's libgomp) and the Python post-processing of the outputs.
+RUN_PACKAGES=(
+  build-essential cmake g++ libgomp1
   libeigen3-dev libsundials-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
-  libgtest-dev googletest
-  clang clang-tidy clang-format cppcheck libclang-rt-14-dev libomp-dev
-  python3-h5py python3-matplotlib python3-numpy python3-scipy hdf5-tools
+  python3-h5py python3-matplotlib python3-numpy
 )
+# The unit tests (ctest): GoogleTest, scipy (validation report tests),
+# h5diff / h5dump.
+TEST_PACKAGES=(libgtest-dev googletest python3-scipy hdf5-tools)
+# Developer tools: the quality gates (.ci/gates: clang, clang-tidy,
+# clang-format, cppcheck, sanitizer/fuzzer runtimes, OpenMP for clang), the
+# checks against other programs (LAMMPS, meshio, ParaView under xvfb) and
+# the Slurm check (scripts/check_slurm.sh).
+DEV_PACKAGES=(
+  clang clang-tidy clang-format cppcheck libclang-rt-14-dev libomp-dev
+  lammps python3-meshio paraview xvfb slurm-wlm munge
+)
+PACKAGES=()
 
 log() { printf '[setup] %s\n' "$*" >&2; }
 die() { printf '[setup] error: %s\n' "$*" >&2; exit 1; }
 
 usage() {
-  sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 missing_packages() {
-  local p status
+  local p
   for p in "${PACKAGES[@]}"; do
-    status="$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)"
-    [[ "$status" == "installed" ]] || printf '%s\n' "$p"
+    installed "$p" || printf '%s\n' "$p"
   done
 }
 
@@ -53,7 +68,7 @@ install_deps() {
   fi
   if [[ "$(id -u)" -ne 0 ]]; then
     die "missing packages: ${missing[*]}
-  run as root:  sudo $0 --deps-only
+  run as root:  sudo $0 $mode --deps-only
   or install:   sudo apt-get install ${missing[*]}"
   fi
   log "installing: ${missing[*]}"
@@ -64,34 +79,44 @@ install_deps() {
   ((${#missing[@]} == 0)) || die "still missing after install: ${missing[*]}"
 }
 
-build_release() {
-  log "configuring Release in ${BUILD_DIR}/"
-  cmake -S "$ROOT" -B "$ROOT/$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
-  log "building with ${JOBS} jobs"
-  cmake --build "$ROOT/$BUILD_DIR" -j "$JOBS"
+build_release() {  # build_release TESTS(ON|OFF) [TARGET]
+  log "configuring Release in ${BUILD_DIR}/ (tests $1)"
+  cmake -S "$ROOT" -B "$ROOT/$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DGRANHEAT_TESTS="$1"
+  log "building ${2:-everything} with ${JOBS} jobs"
+  cmake --build "$ROOT/$BUILD_DIR" -j "$JOBS" ${2:+--target "$2"}
 }
 
-cmd="run"
+installed() { [[ "$(dpkg-query -W -f='${db:Status-Status}' "$1" 2>/dev/null || true)" == "installed" ]]; }
+
+mode="run"
+deps_only=0
 for arg in "$@"; do
   case "$arg" in
-    --deps-only) cmd="deps" ;;
-    run | test) cmd="$arg" ;;
+    --deps-only) deps_only=1 ;;
+    run | test | dev) mode="$arg" ;;
     -h | --help) usage; exit 0 ;;
     *) usage >&2; die "unknown argument: $arg" ;;
   esac
 done
+PACKAGES=("${RUN_PACKAGES[@]}")
+[[ "$mode" == run ]] || PACKAGES+=("${TEST_PACKAGES[@]}")
+[[ "$mode" == dev ]] && PACKAGES+=("${DEV_PACKAGES[@]}")
 
 install_deps
-case "$cmd" in
-  deps) ;;
+((deps_only == 0)) || exit 0
+case "$mode" in
   run)
-    build_release
+    # Only the binary; the tests too if a build with them is wanted and
+    # GoogleTest is there (a build directory of 'test' keeps its tests).
+    tests=OFF
+    installed libgtest-dev && tests=ON
+    build_release "$tests" granheat
     cd "$ROOT"
     log "running configs/default.toml -> granheat.h5 (replacing the previous one)"
     "$ROOT/$BUILD_DIR/granheat" run configs/default.toml -o granheat.h5 --overwrite
     ;;
-  test)
-    build_release
+  test | dev)
+    build_release ON
     log "running the unit tests"
     ctest --test-dir "$ROOT/$BUILD_DIR" --output-on-failure -j "$JOBS"
     ;;
