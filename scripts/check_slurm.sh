@@ -291,15 +291,17 @@ log "(a) all 4 runs complete, both shards wrote the summary"
 # (b) scancel --signal=TERM --full checkpoints, the same sbatch resumes.
 write_sweep "$T/long.toml" "out_long" 6.0
 job="$(submit "$T/long.toml")"
-log "(b) submitted job $job (4 longer runs); waiting until both shards' first runs have checkpointed"
+# Both shards run at once where there are two CPUs (one on a one-CPU node).
+running=$((cpus >= 2 ? 2 : 1))
+log "(b) submitted job $job (4 longer runs); waiting until $running shards' first runs have checkpointed"
 for _ in $(seq 240); do
   n=0
   while read -r o; do [[ -e "$o.ckpt.h5" ]] && n=$((n + 1)); done < <(outputs_of "$T/out_long")
-  ((n >= 2)) && break
+  ((n >= running)) && break
   [[ -z "$(squeue -h -j "$job" 2>/dev/null)" ]] && fail "(b) job $job ended before it could be cancelled"
   sleep 0.25
 done
-((n >= 2)) || fail "(b) no two checkpoints after 60 s"
+((n >= running)) || fail "(b) $n checkpoints after 60 s, expected $running"
 scancel --signal=TERM --full "$job" || fail "(b) scancel --signal=TERM --full $job failed"
 wait_job_gone "$job" 60 || fail "(b) job $job did not end within 60 s of its SIGTERM"
 interrupted=0
@@ -314,7 +316,7 @@ while read -r o; do
     *) fail "(b) $(basename "$o") has status '$s' after the SIGTERM (expected interrupted)" ;;
   esac
 done < <(outputs_of "$T/out_long")
-((interrupted >= 2)) || fail "(b) $interrupted runs interrupted with a checkpoint, expected at least 2"
+((interrupted >= running)) || fail "(b) $interrupted runs interrupted with a checkpoint, expected at least $running"
 log "(b) after scancel --signal=TERM --full: $interrupted runs interrupted with their checkpoints"
 job="$(submit "$T/long.toml")"
 log "(b) resubmitted the same command: job $job"
