@@ -19,7 +19,9 @@
 #include <map>
 #include <ostream>
 #include <sstream>
+#include <string>
 #include <thread>
+#include <utility>
 
 #include "granheat/app/checkpoint.hpp"
 #include "granheat/app/run.hpp"
@@ -479,8 +481,32 @@ BatchReport run_batch(const Sweep& sweep, const BatchOptions& options, std::ostr
 }
 
 namespace {
+
 // How long a batch waits for another process's summary write to end.
 constexpr double kSummaryLockWaitSeconds = 600.0;
+
+// A file written under a temporary name: removed when this goes out of
+// scope, unless renamed onto its final path first.
+class TemporaryFile {
+ public:
+  explicit TemporaryFile(std::string path) : path_(std::move(path)) {}
+  TemporaryFile(const TemporaryFile&) = delete;
+  TemporaryFile& operator=(const TemporaryFile&) = delete;
+  ~TemporaryFile() {
+    if (!renamed_) std::remove(path_.c_str());
+  }
+  [[nodiscard]] const std::string& path() const { return path_; }
+  void rename_onto(const std::string& target) {
+    if (std::rename(path_.c_str(), target.c_str()) != 0)
+      throw IoError(target + ": cannot rename the finished file onto it: " + std::strerror(errno));
+    renamed_ = true;
+  }
+
+ private:
+  std::string path_;
+  bool renamed_ = false;
+};
+
 }  // namespace
 
 void write_batch_summary(const Sweep& sweep, std::ostream& log) {
@@ -547,15 +573,8 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
 
   // summary.h5 is written as summary.h5.tmp and renamed once closed.
   const std::string h5_path = (dir / "summary.h5").string();
-  const std::string h5_temporary = h5_path + ".tmp";
-  struct RemoveUnlessRenamed {
-    const std::string& path;
-    bool renamed = false;
-    ~RemoveUnlessRenamed() {
-      if (!renamed) std::remove(path.c_str());
-    }
-  } h5_cleanup{h5_temporary};
-  io::Hdf5File h5 = io::Hdf5File::create(h5_temporary);
+  TemporaryFile h5_temporary(h5_path + ".tmp");
+  io::Hdf5File h5 = io::Hdf5File::create(h5_temporary.path());
   std::string names, statuses;
   for (std::size_t r = 0; r < rows.size(); ++r) {
     names += (r ? "\n" : "") + sweep.runs[r].name;
@@ -592,9 +611,7 @@ void write_batch_summary(const Sweep& sweep, std::ostream& log) {
     h5.write_dataset("/stderr/" + c, err, {n});
   }
   h5.close();
-  if (std::rename(h5_temporary.c_str(), h5_path.c_str()) != 0)
-    throw IoError(h5_path + ": cannot rename the finished file onto it: " + std::strerror(errno));
-  h5_cleanup.renamed = true;
+  h5_temporary.rename_onto(h5_path);
   csv_file.commit();
   log << "summary: " << (dir / "summary.csv").string() << ", " << h5_path << " (" << rows.size() << " runs, "
       << columns.size() << " quantities)\n";
