@@ -10,6 +10,7 @@ import numpy as np
 
 from .claims import FAIL, INCONCLUSIVE
 from .runs import close, err, snap, val
+from . import causes
 from .text import fmt, fmt_time, md_table
 
 
@@ -61,7 +62,7 @@ def header(a, complete, partial, allruns, ref_run, ref, lag_runs):
     return L
 
 
-def claims_section(claims):
+def claims_section(claims, with_causes=False):
     L = ["## Claims (PHYSICS.md 7)\n"]
     L.append("Tolerances are written in the claim functions of `validation/granheat_report/claims.py` (three were refined after the "
              "first runs, each said in its row or in docs/validation.md); ± values are one autocorrelation-corrected "
@@ -72,7 +73,14 @@ def claims_section(claims):
              "marked (gate) make `run.sh --quick` exit non-zero when they FAIL.\n")
     rows = [[c["id"], c["status"] + (" (gate)" if c["gate"] else ""), c["paper"], c["ours"], c["tol"], c["note"]]
             for c in claims.rows]
-    L.append(md_table(["#", "result", "paper / PHYSICS.md", "ours", "tolerance", "note"], rows) + "\n")
+    header = ["#", "result", "paper / PHYSICS.md", "ours", "tolerance", "note"]
+    if with_causes:  # the full report: each FAIL's cause from the controlled studies (causes.py)
+        header.append(causes.COLUMN)
+        for r, c in zip(rows, claims.rows):
+            r.append(causes.cause_cell(c["id"], c["status"]))
+    L.append(md_table(header, rows) + "\n")
+    if with_causes:
+        L.extend(causes.findings_lines())
     return L
 
 
@@ -278,7 +286,7 @@ def crosscheck_section(xcheck):
 def write_report(a, complete, partial, allruns, series, ref_run, ref, claims, coll, figs, xcheck, log, t0,
                  lag_runs=()):
     L = header(a, complete, partial, allruns, ref_run, ref, lag_runs)
-    L.extend(claims_section(claims))
+    L.extend(claims_section(claims, with_causes=a.mode == "full"))
     L.append("## Findings\n")
     L.extend(findings(complete, series, ref_run, ref, claims))
     L.extend(direct_section(complete, lag_runs))
