@@ -135,3 +135,22 @@ class TestStudyFits(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestGenerator(unittest.TestCase):
+    def test_full_report_renders_the_cause_column_and_findings(self):
+        from granheat_report.claims import Claims
+        from granheat_report.writer import claims_section
+
+        claims = Claims()
+        claims.add("5a", "Z about 6 at low friction", "Z = 4.98 ± 0.005", "|Z - 6| <= 0.5", "FAIL")
+        claims.add("5b", "Z maximal at low friction", "max at mu = 0.1", "argmax mu <= 0.2", "PASS")
+        full = "\n".join(claims_section(claims, with_causes=True))
+        rows = claims_rows(full)
+        self.assertEqual(rows[0][-1], causes.COLUMN)
+        self.assertIn("STUDIES.md#isostatic", rows[2][-1])
+        self.assertEqual(rows[3][-1], "")
+        self.assertIn(causes.FINDINGS_TITLE, full)
+        quick = "\n".join(claims_section(claims))
+        self.assertNotIn(causes.COLUMN, claims_rows(quick)[0])
+        self.assertNotIn(causes.FINDINGS_TITLE, quick)
