@@ -228,8 +228,9 @@ def findings_lines():
     if loc:
         out.append(f"- **Transient bands.** At I <= 3e-2 shear bands form and dissolve (banded "
                    f"{min(100 * r['band_fraction'] for r in loc):.0f} .. {max(100 * r['band_fraction'] for r in loc):.0f} % "
-                   f"of the steady snapshots, lifetimes under {max(r['band_lifetime'] for r in loc):.1f} strain) "
-                   "without changing the steady means beyond their SE (localisation).")
+                   f"of the steady snapshots, lifetimes under {max(r['band_lifetime'] for r in loc):.1f} strain), "
+                   "and the steady means without the banded windows move by at most "
+                   f"{max(abs(r['Z_mean'] - r['Z_unbanded_mean']) / r['Z_se'] for r in loc):.1f} SE (Z; localisation).")
     iso = rows_of("isostatic")
     if iso:
         try:
@@ -246,9 +247,12 @@ def findings_lines():
                    f"approached only as I -> 0 after it{fit} (isostatic).")
     kdens = k_density_rows(kd or [])
     if kdens:
-        out.append("- **k at fixed contact density.** Divided by (nu Z)^(2/3) (sigma^n_i/sigma_yy)^(2/3), k is flat "
-                   "in I within about 1 % per decade: the I dependence of k is that of the network "
-                   "(k_fixed_contact_density).")
+        raw = max(abs(log_slope(sel, f"k{e}")[0]) for sel in kdens.values() for e in "12")
+        eq14 = max(abs(log_slope(sel, f"keq14_{e}")[0]) for sel in kdens.values() for e in "12")
+        out.append(f"- **k at fixed contact density.** k changes by up to {100 * raw * math.log(10):.0f} % per decade "
+                   f"of I, k / ((nu Z)^(2/3) (sigma^n_i/sigma_yy)^(2/3)) by at most "
+                   f"{100 * eq14 * math.log(10):.1f} %: the I dependence of k is that of the network's contact "
+                   "density and normal-force anisotropy (k_fixed_contact_density).")
     out.append("")
     return out
 
