@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "granheat/app/run.hpp"
+#include "granheat/core/parallel.hpp"
 #include "granheat/io/hdf5_file.hpp"
 #include "thermal_support.hpp"
 
@@ -51,6 +52,9 @@ TEST(HeatFlux, AdvectiveFluxIsCapacityThetaPeculiarVelocity) {
   std::uniform_real_distribution<Real> u(0.0, 1.0);
   ThermalState s(2, {random_unit(h.rng), Vec3(0.0, 0.0, 0.0)});
   for (std::size_t i = 0; i < s.grains; ++i) s.capacity[i] = 0.2 + u(h.rng);
+  // Exchanging heat with the ambient, no grain floats (floating_clusters.hpp):
+  // each theta counts as it is.
+  for (Real& a : s.ambient_conductance) a = 0.1;
   for (Real& t : s.theta) t = u(h.rng) - 0.3;
   const ThermalMeasurement m = measure_heat_flux(s, ThermalNetwork{}, h.p, h.cell);
   ASSERT_EQ(m.fields, 2u);
@@ -73,6 +77,95 @@ TEST(HeatFlux, AdvectiveFluxIsCapacityThetaPeculiarVelocity) {
   EXPECT_LT(still.q_adv[0].norm(), 1e-16);
 }
 
+// A ring through grains first..first+count-1 whose branch vectors add up
+// to `closure`: Lx e_x wraps the cell (percolates), zero does not.
+void add_ring(ThermalNetwork& net, Index first, Index count, const Vec3& closure, std::mt19937_64& rng) {
+  std::uniform_real_distribution<Real> u(-0.3, 0.3);
+  Vec3 sum = Vec3::Zero();
+  for (Index k = 0; k < count; ++k) {
+    Vec3 r(u(rng), u(rng), u(rng));
+    if (k == count - 1) r = closure - sum;
+    sum += r;
+    add_contact(net, first + k, first + (k + 1) % count, 0.5, r);
+  }
+}
+
+// Grains 0..11 percolate (a ring wrapping the cell along x); 12..15 are a
+// floating loop, 16..17 a floating pair, 18 and 19 rattlers.
+ThermalNetwork percolating_ring_with_floating_clusters(const LeesEdwardsCell& cell, std::mt19937_64& rng) {
+  ThermalNetwork net;
+  add_ring(net, 0, 12, cell.lengths().x() * Vec3::UnitX(), rng);
+  add_ring(net, 12, 4, Vec3::Zero(), rng);
+  add_contact(net, 16, 17, 0.7, Vec3(0.4, 0.5, -0.2));
+  return net;
+}
+
+// theta of a floating cluster is defined up to a constant of its own (no
+// conduction ties it to the rest): q_adv, and with it k_along_gradient and
+// k_direct, must not change when that constant does, while the raw
+// sum_i C_i theta_i v'_i would (the floating grains' C v' do not cancel).
+TEST(HeatFlux, AdvectiveFluxIgnoresTheConstantOfFloatingClusters) {
+  HandMade h(20);
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  const ThermalNetwork net = percolating_ring_with_floating_clusters(h.cell, h.rng);
+  ThermalState s(20, {Vec3(0.3, 1.0, 0.0), Vec3(0.0, 0.2, 1.0), Vec3(1.0, 0.0, 0.4)});
+  for (std::size_t i = 0; i < s.grains; ++i) s.capacity[i] = 0.2 + u(h.rng);
+  for (Real& t : s.theta) t = u(h.rng) - 0.5;
+  const ThermalMeasurement before = measure_heat_flux(s, net, h.p, h.cell);
+
+  const std::vector<std::pair<std::vector<std::size_t>, Real>> shifts = {
+      {{12, 13, 14, 15}, 2.5}, {{16, 17}, -1.75}, {{18}, 4.0}, {{19}, -3.0}};
+  Vec3 raw_change = Vec3::Zero();  // field 0's change of the raw sum
+  for (const auto& [grains, constant] : shifts)
+    for (const std::size_t i : grains) {
+      for (std::size_t f = 0; f < 3; ++f) s.field(f)[i] += constant;
+      raw_change += s.capacity[i] * constant * h.peculiar(i) / h.cell.volume();
+    }
+  ASSERT_GT(raw_change.norm(), 1e-2 * before.q_adv[0].norm());  // the raw sum would move
+  const ThermalMeasurement after = measure_heat_flux(s, net, h.p, h.cell);
+  for (std::size_t f = 0; f < 3; ++f) {
+    EXPECT_LT((after.q_adv[f] - before.q_adv[f]).norm(), 1e-14 * (1 + before.q_adv[f].norm())) << "field " << f;
+    EXPECT_LT((after.q_cond[f] - before.q_cond[f]).norm(), 1e-14 * (1 + before.q_cond[f].norm())) << "field " << f;
+    EXPECT_NEAR(after.k_along_gradient[f], before.k_along_gradient[f], 1e-13);
+  }
+  ASSERT_TRUE(after.tensor);
+  EXPECT_LT((after.k_direct - before.k_direct).norm(), 1e-13 * before.k_direct.norm());
+
+  // The floating grains carry only theta relative to their cluster's mean.
+  Vec3 expected = Vec3::Zero();
+  const Real* th = s.field(0);
+  for (std::size_t i = 0; i < 12; ++i) expected += s.capacity[i] * th[i] * h.peculiar(i);
+  for (const auto& [grains, constant] : shifts) {
+    Real heat = 0, capacity = 0;
+    for (const std::size_t i : grains) {
+      heat += s.capacity[i] * th[i];
+      capacity += s.capacity[i];
+    }
+    for (const std::size_t i : grains) expected += s.capacity[i] * (th[i] - heat / capacity) * h.peculiar(i);
+  }
+  expected /= h.cell.volume();
+  EXPECT_LT((after.q_adv[0] - expected).norm(), 1e-14 * (1 + expected.norm()));
+}
+
+// A system whose grains all belong to the percolating network has no
+// floating cluster: q_adv is the plain sum_i C_i theta_i v'_i / V, bit for
+// bit as before the floating-cluster correction.
+TEST(HeatFlux, ConnectedSystemKeepsThePlainAdvectiveSum) {
+  HandMade h(16);
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  ThermalNetwork net;
+  add_ring(net, 0, 16, h.cell.lengths().y() * Vec3::UnitY() + h.cell.shear_offset() * Vec3::UnitX(), h.rng);
+  ThermalState s(16, {Vec3(0.3, 1.0, 0.0)});
+  for (std::size_t i = 0; i < s.grains; ++i) s.capacity[i] = 0.2 + u(h.rng);
+  for (Real& t : s.theta) t = u(h.rng) - 0.5;
+  const ThermalMeasurement m = measure_heat_flux(s, net, h.p, h.cell);
+  const Vec3 plain = parallel_sum(s.grains, 1, Vec3(Vec3::Zero()), [&](std::size_t i) -> Vec3 {
+    return s.capacity[i] * s.theta[i] * h.cell.peculiar_velocity(h.p.velocity[i], h.p.position[i]);
+  });
+  EXPECT_EQ(m.q_adv[0], Vec3(plain / h.cell.volume()));
+  EXPECT_GT(m.q_adv[0].norm(), 0.0);
+}
+
 // One contact across the Lees-Edwards boundary: the flow H (T_i - T_j),
 // with T_j the temperature G . x + theta of j's nearest image, runs from the
 // hotter grain to the colder one, and q_cond = phi r_c / V.
@@ -88,7 +181,7 @@ TEST(HeatFlux, ConductiveFluxRunsFromHotToColdAcrossTheBoundary) {
   ASSERT_LT((img.branch - (image_position - p.position[0])).norm(), 1e-14);
 
   const Vec3 g(0.5, -0.25, 0.1);
-  ThermalState s(1, {g});
+  ThermalState s(2, {g});  // two grains, one field
   s.theta = {1.0, -2.0};
   ThermalNetwork net;
   const Real h = 0.4;

@@ -6,6 +6,7 @@
 
 #include "granheat/contact/conduction.hpp"
 #include "granheat/core/parallel.hpp"
+#include "granheat/measure/floating_clusters.hpp"
 
 namespace granheat {
 
@@ -15,8 +16,14 @@ ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork
   m.fields = s.fields();
   const Real volume = cell.volume();
   const std::size_t n = s.grains;
+  // q_adv must not depend on the arbitrary constant of theta in a cluster
+  // that exchanges no heat with the conducting network: there theta_i is
+  // taken relative to the cluster's capacity-weighted mean
+  // (floating_clusters.hpp).
+  const FloatingClusters floating = m.fields > 0 ? floating_clusters(net, s, cell) : FloatingClusters{};
   for (std::size_t f = 0; f < m.fields; ++f) {
     const Real* th = s.field(f);
+    const std::vector<Real> theta_adv = theta_relative_to_floating_means(s, f, floating);
     const Vec3& g = s.gradient[f];
     Vec3 q_cond = parallel_sum(net.size(), threads, Vec3(Vec3::Zero()), [&](std::size_t c) -> Vec3 {
       const Index i = net.first[c], j = net.second[c];
@@ -24,11 +31,12 @@ ThermalMeasurement measure_heat_flux(const ThermalState& s, const ThermalNetwork
       const Real phi = -contact::heat_flow(net.conductance[c], g, net.branch[c], th[j], th[i]);
       return phi * net.branch[c];
     });
-    // (C_i theta_i v'_i, T_i) summed over the grains.
+    // (C_i theta_i v'_i, T_i) summed over the grains; theta_i relative to
+    // its floating cluster's mean in the first.
     const Eigen::Vector4d grain_sums =
         parallel_sum(n, threads, Eigen::Vector4d(Eigen::Vector4d::Zero()), [&](std::size_t i) -> Eigen::Vector4d {
           Eigen::Vector4d sum;
-          sum << s.capacity[i] * th[i] * cell.peculiar_velocity(p.velocity[i], p.position[i]),
+          sum << s.capacity[i] * theta_adv[i] * cell.peculiar_velocity(p.velocity[i], p.position[i]),
               s.temperature(f, i, p.position[i]);
           return sum;
         });

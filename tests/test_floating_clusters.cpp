@@ -1,0 +1,80 @@
+// floating_clusters: which connected components of the conducting network
+// keep a constant of theta of their own.
+#include "granheat/measure/floating_clusters.hpp"
+
+#include <gtest/gtest.h>
+
+#include "thermal_support.hpp"
+
+namespace granheat {
+namespace {
+
+using thermal_test::add_contact;
+
+// Four grains in a chain; the last contact closes the loop with `closure`.
+ThermalNetwork loop_of_four(const Vec3& closure) {
+  ThermalNetwork net;
+  add_contact(net, 0, 1, 1.0, Vec3(0.5, 0.1, 0.0));
+  add_contact(net, 1, 2, 1.0, Vec3(0.4, -0.2, 0.1));
+  add_contact(net, 2, 3, 1.0, Vec3(0.6, 0.0, -0.1));
+  add_contact(net, 3, 0, 1.0, closure - Vec3(1.5, -0.1, 0.0));
+  return net;
+}
+
+const LeesEdwardsCell kCell(Vec3(3.0, 4.0, 5.0), 0.2);
+
+TEST(FloatingClusters, LoopInsideTheCellFloats) {
+  const ThermalState s(6, {Vec3::UnitX()});
+  const FloatingClusters c = floating_clusters(loop_of_four(Vec3::Zero()), s, kCell);
+  // The loop, and grains 4 and 5 (no contact: rattlers, one cluster each).
+  EXPECT_EQ(c.count, 3u);
+  for (std::size_t i = 1; i < 4; ++i) EXPECT_EQ(c.cluster[i], c.cluster[0]);
+  EXPECT_NE(c.cluster[0], FloatingClusters::kNone);
+  EXPECT_NE(c.cluster[4], c.cluster[5]);
+}
+
+TEST(FloatingClusters, LoopWrappingTheCellPercolates) {
+  const ThermalState s(5, {Vec3::UnitX()});
+  // Through the x boundary, and through the sheared y boundary.
+  for (const Vec3& image : {Vec3(3.0, 0.0, 0.0), Vec3(0.7, 4.0, 0.0)}) {
+    const FloatingClusters c = floating_clusters(loop_of_four(image), s, kCell);
+    EXPECT_EQ(c.count, 1u);  // grain 4 only
+    for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(c.cluster[i], FloatingClusters::kNone);
+    EXPECT_EQ(c.cluster[4], 0);
+  }
+}
+
+TEST(FloatingClusters, AnchoredClustersDoNotFloat) {
+  ThermalState s(6, {Vec3::UnitX()});
+  s.ambient_conductance[2] = 0.5;  // the loop exchanges heat with the ambient
+  s.fixed[5] = 1;                  // a thermostatted rattler
+  const FloatingClusters c = floating_clusters(loop_of_four(Vec3::Zero()), s, kCell);
+  EXPECT_EQ(c.count, 1u);
+  EXPECT_EQ(c.cluster[4], 0);
+  for (std::size_t i : {0, 1, 2, 3, 5}) EXPECT_EQ(c.cluster[i], FloatingClusters::kNone);
+}
+
+TEST(FloatingClusters, NonConductingContactsDoNotConnect) {
+  ThermalNetwork net;
+  add_contact(net, 0, 1, 0.0, Vec3(0.5, 0.0, 0.0));
+  const ThermalState s(2, {Vec3::UnitX()});
+  const FloatingClusters c = floating_clusters(net, s, kCell);
+  EXPECT_EQ(c.count, 2u);
+}
+
+TEST(FloatingClusters, ThetaRelativeToTheClusterMean) {
+  ThermalState s(6, {Vec3::UnitX()});
+  const std::vector<Real> theta = {1.0, 2.0, 3.0, 4.0, 7.0, -1.0};
+  s.theta = theta;
+  s.capacity = {1.0, 1.0, 2.0, 4.0, 3.0, 1.0};
+  s.ambient_conductance[5] = 1.0;  // grain 5 keeps its theta
+  const FloatingClusters c = floating_clusters(loop_of_four(Vec3::Zero()), s, kCell);
+  const std::vector<Real> rel = theta_relative_to_floating_means(s, 0, c);
+  const Real mean = (1.0 + 2.0 + 6.0 + 16.0) / 8.0;
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(rel[i], theta[i] - mean);
+  EXPECT_EQ(rel[4], 0.0);
+  EXPECT_EQ(rel[5], -1.0);
+}
+
+}  // namespace
+}  // namespace granheat
