@@ -59,10 +59,18 @@ def beta_conclusion(angle):
                   key=lambda r: r["grains.count"], default=None)
         if not (on and off and big):
             return None
-        return (f"At I = 3e-3 the rolling resistance sets it: {angle} = {pm(on, angle, 4)} deg with rolling and twist "
+        text = (f"At I = 3e-3 the rolling resistance sets it: {angle} = {pm(on, angle, 4)} deg with rolling and twist "
                 f"resistance, {pm(off, angle, 4)} deg without rolling resistance (sigma_xx - sigma_yy = "
-                f"{pm(on, 'N1', 2)} vs {pm(off, 'N1', 2)} sigma_yy), and at N = {int(big['grains.count'])} beta_sigma "
-                f"is {pm(big, 'beta_sigma', 4)} deg, so it is not a small-cell effect")
+                f"{pm(on, 'N1', 2)} vs {pm(off, 'N1', 2)} sigma_yy); it does not shrink with N (beta_sigma "
+                f"{pm(big, 'beta_sigma', 4)} deg at N = {int(big['grains.count'])})")
+        asp = [r for r in rows_of("beta_aspect") or [] if math.isclose(r["loading.inertial_number"], 0.003)]
+        if asp:
+            from .studies import aspect_label
+
+            parts = ", ".join(f"{r['beta_sigma_mean']:.2f} deg ({aspect_label(r['cell.aspect'])})"
+                              for r in sorted(asp, key=lambda r: r["beta_sigma_mean"]))
+            text += f", but the cell's shape moves it at 2000 grains: beta_sigma {parts}"
+        return text
     return conclude
 
 

@@ -815,7 +815,7 @@ def fig_beta_aspect(rows, path):
 
 def text_beta_aspect(rows):
     out = []
-    worst = 0.0
+    worst, worst_at = 0.0, {}
     for I in sorted({r["loading.inertial_number"] for r in rows}):
         sel = {aspect_label(r["cell.aspect"]): r for r in rows if r["loading.inertial_number"] == I}
         cube = sel.get("1:1:1")
@@ -826,13 +826,17 @@ def text_beta_aspect(rows):
             if cube is not None and r is not cube:
                 z = (r["beta_sigma_mean"] - cube["beta_sigma_mean"]) / math.hypot(r["beta_sigma_se"], cube["beta_sigma_se"])
                 worst = max(worst, abs(z))
+                if abs(z) >= abs(worst_at.get(I, (0.0, ""))[0]):
+                    worst_at[I] = (z, lab)
                 line += f"; beta - beta(1:1:1) = {r['beta_sigma_mean'] - cube['beta_sigma_mean']:+.2f} deg ({z:+.1f} SE)"
             out.append(line)
     out += ["", "**Cause.** " + (
         f"No aspect moves beta by more than 2 combined SE (largest {worst:.1f} SE): the departure from 45 deg at "
         "low I is not an artefact of the cubic cell's shape at 2000 grains." if worst <= 2 else
-        f"The cell's shape moves beta by up to {worst:.1f} combined SE: part of the departure from 45 deg at low I "
-        "depends on the cell (a finite-size effect of the periodic box).")]
+        f"The cell's shape moves beta by up to {worst:.1f} combined SE ("
+        + "; ".join(f"I = {I:g}: {z:+.1f} SE at {lab}" for I, (z, lab) in sorted(worst_at.items()))
+        + "): part of the departure from 45 deg depends on the periodic cell, which the growth of beta with N "
+        "(finite_size) shows is not a shrinking small-cell correction.")]
     return out
 
 

@@ -130,7 +130,7 @@ class TestStudyFits(unittest.TestCase):
         self.assertIn("aspect 2:1:1", text)
         self.assertIn("not an artefact of the cubic cell", text)
         rows[1]["beta_sigma_mean"] = 49.0
-        self.assertIn("finite-size effect", "\n".join(text_beta_aspect(rows)))
+        self.assertIn("depends on the periodic cell", "\n".join(text_beta_aspect(rows)))
 
 
 if __name__ == "__main__":
