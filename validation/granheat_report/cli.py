@@ -82,10 +82,11 @@ def main(argv=None):
         return 2
     uniq = unique_runs(runs, log)
     # only complete runs enter the figures and claims; partial ones are listed;
-    # runs with a non-default thermal time scale only enter the k_direct section
+    # the thermal_lag sweep's runs (the reference point at another thermal
+    # time scale) only enter the k_direct section
     ok = [r for r in uniq if r["complete"] and r["steady_samples"] >= 3]
-    lag_runs = [r for r in ok if r["time_scale"] != 1.0]
-    complete = [r for r in ok if r["time_scale"] == 1.0]
+    lag_runs = [r for r in ok if r.get("sweep") == "thermal_lag.toml"]
+    complete = [r for r in ok if r.get("sweep") != "thermal_lag.toml"]
     partial = [r for r in uniq if not (r["complete"] and r["steady_samples"] >= 3)]
     series = group_series(complete, ref)
     ref_run = reference_run(complete, ref)

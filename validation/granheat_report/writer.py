@@ -197,7 +197,7 @@ def steady_network_lines(kr):
          f"{np.nanmin(sr2):.4f} .. {np.nanmax(sr2):.4f}. The run's own (dynamic) k_direct at the same "
          f"snapshots over k_steady: {np.nanmin(lag1):.4f} .. {np.nanmax(lag1):.4f} (eigenvalue 1), "
          f"{np.nanmin(lag2):.4f} .. {np.nanmax(lag2):.4f} (eigenvalue 2): above 1 where the temperature "
-         "field lags the rearranging network (thermal.time_scale = 1).\n"]
+         "field lags the rearranging network (the larger, the larger the runs' thermal.time_scale).\n"]
     rows = []
     for r in sorted(kr, key=lambda r: (r["I"], r["kappa"], r["mu"])):
         rows.append([r["name"], f"{r['mu']:g}", f"{r['kappa']:g}", f"{r['I']:g}",
@@ -215,12 +215,12 @@ def thermal_lag_line(lr, r0):
     """The thermal_lag run lr beside the run r0 with the same mechanics."""
     return (f"Thermal lag check ({lr['name']}, thermal.time_scale = {lr['time_scale']:g}, i.e. heat capacities "
             f"{1 / lr['time_scale']:g} x smaller, same mechanics as {r0['name']}): k_direct1/k1 = "
-            f"{fmt(val(lr, 'ratio1'), err(lr, 'ratio1'))} (time scale 1: {fmt(val(r0, 'ratio1'), err(r0, 'ratio1'))}; "
+            f"{fmt(val(lr, 'ratio1'), err(lr, 'ratio1'))} (time scale {r0['time_scale']:g}: {fmt(val(r0, 'ratio1'), err(r0, 'ratio1'))}; "
             f"steady network {fmt(*snap(r0, 'snap_ratio1'))}), k_direct2/k2 = {fmt(val(lr, 'ratio2'), err(lr, 'ratio2'))} "
-            f"(time scale 1: {fmt(val(r0, 'ratio2'), err(r0, 'ratio2'))}; steady network "
+            f"(time scale {r0['time_scale']:g}: {fmt(val(r0, 'ratio2'), err(r0, 'ratio2'))}; steady network "
             f"{fmt(*snap(r0, 'snap_ratio2'))}); its own snapshots: k_direct/k_steady = "
             f"{fmt(*snap(lr, 'snap_dyn_over_steady1'))} and {fmt(*snap(lr, 'snap_dyn_over_steady2'))} "
-            f"(time scale 1: {fmt(*snap(r0, 'snap_dyn_over_steady1'))} and {fmt(*snap(r0, 'snap_dyn_over_steady2'))}); "
+            f"(time scale {r0['time_scale']:g}: {fmt(*snap(r0, 'snap_dyn_over_steady1'))} and {fmt(*snap(r0, 'snap_dyn_over_steady2'))}); "
             f"advective share {fmt(val(lr, 'adv_mean'), err(lr, 'adv_mean'), 3)}. The mechanics is unchanged "
             f"(k1 {fmt(val(lr, 'k1'), err(lr, 'k1'))} vs {fmt(val(r0, 'k1'), err(r0, 'k1'))}).\n")
 
