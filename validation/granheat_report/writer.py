@@ -10,6 +10,7 @@ import numpy as np
 
 from .claims import FAIL, INCONCLUSIVE
 from .runs import close, err, snap, val
+from . import causes
 from .text import fmt, fmt_time, md_table
 
 
@@ -61,7 +62,7 @@ def header(a, complete, partial, allruns, ref_run, ref, lag_runs):
     return L
 
 
-def claims_section(claims):
+def claims_section(claims, with_causes=False):
     L = ["## Claims (PHYSICS.md 7)\n"]
     L.append("Tolerances are written in the claim functions of `validation/granheat_report/claims.py` (three were refined after the "
              "first runs, each said in its row or in docs/validation.md); ± values are one autocorrelation-corrected "
@@ -72,7 +73,14 @@ def claims_section(claims):
              "marked (gate) make `run.sh --quick` exit non-zero when they FAIL.\n")
     rows = [[c["id"], c["status"] + (" (gate)" if c["gate"] else ""), c["paper"], c["ours"], c["tol"], c["note"]]
             for c in claims.rows]
-    L.append(md_table(["#", "result", "paper / PHYSICS.md", "ours", "tolerance", "note"], rows) + "\n")
+    header = ["#", "result", "paper / PHYSICS.md", "ours", "tolerance", "note"]
+    if with_causes:  # the full report: each FAIL's cause from the controlled studies (causes.py)
+        header.append(causes.COLUMN)
+        for r, c in zip(rows, claims.rows):
+            r.append(causes.cause_cell(c["id"], c["status"]))
+    L.append(md_table(header, rows) + "\n")
+    if with_causes:
+        L.extend(causes.findings_lines())
     return L
 
 
@@ -189,7 +197,7 @@ def steady_network_lines(kr):
          f"{np.nanmin(sr2):.4f} .. {np.nanmax(sr2):.4f}. The run's own (dynamic) k_direct at the same "
          f"snapshots over k_steady: {np.nanmin(lag1):.4f} .. {np.nanmax(lag1):.4f} (eigenvalue 1), "
          f"{np.nanmin(lag2):.4f} .. {np.nanmax(lag2):.4f} (eigenvalue 2): above 1 where the temperature "
-         "field lags the rearranging network (thermal.time_scale = 1).\n"]
+         "field lags the rearranging network (the larger, the larger the runs' thermal.time_scale).\n"]
     rows = []
     for r in sorted(kr, key=lambda r: (r["I"], r["kappa"], r["mu"])):
         rows.append([r["name"], f"{r['mu']:g}", f"{r['kappa']:g}", f"{r['I']:g}",
@@ -207,12 +215,12 @@ def thermal_lag_line(lr, r0):
     """The thermal_lag run lr beside the run r0 with the same mechanics."""
     return (f"Thermal lag check ({lr['name']}, thermal.time_scale = {lr['time_scale']:g}, i.e. heat capacities "
             f"{1 / lr['time_scale']:g} x smaller, same mechanics as {r0['name']}): k_direct1/k1 = "
-            f"{fmt(val(lr, 'ratio1'), err(lr, 'ratio1'))} (time scale 1: {fmt(val(r0, 'ratio1'), err(r0, 'ratio1'))}; "
+            f"{fmt(val(lr, 'ratio1'), err(lr, 'ratio1'))} (time scale {r0['time_scale']:g}: {fmt(val(r0, 'ratio1'), err(r0, 'ratio1'))}; "
             f"steady network {fmt(*snap(r0, 'snap_ratio1'))}), k_direct2/k2 = {fmt(val(lr, 'ratio2'), err(lr, 'ratio2'))} "
-            f"(time scale 1: {fmt(val(r0, 'ratio2'), err(r0, 'ratio2'))}; steady network "
+            f"(time scale {r0['time_scale']:g}: {fmt(val(r0, 'ratio2'), err(r0, 'ratio2'))}; steady network "
             f"{fmt(*snap(r0, 'snap_ratio2'))}); its own snapshots: k_direct/k_steady = "
             f"{fmt(*snap(lr, 'snap_dyn_over_steady1'))} and {fmt(*snap(lr, 'snap_dyn_over_steady2'))} "
-            f"(time scale 1: {fmt(*snap(r0, 'snap_dyn_over_steady1'))} and {fmt(*snap(r0, 'snap_dyn_over_steady2'))}); "
+            f"(time scale {r0['time_scale']:g}: {fmt(*snap(r0, 'snap_dyn_over_steady1'))} and {fmt(*snap(r0, 'snap_dyn_over_steady2'))}); "
             f"advective share {fmt(val(lr, 'adv_mean'), err(lr, 'adv_mean'), 3)}. The mechanics is unchanged "
             f"(k1 {fmt(val(lr, 'k1'), err(lr, 'k1'))} vs {fmt(val(r0, 'k1'), err(r0, 'k1'))}).\n")
 
@@ -280,7 +288,7 @@ def crosscheck_section(xcheck):
 def write_report(a, complete, partial, allruns, series, ref_run, ref, claims, coll, figs, xcheck, log, t0,
                  lag_runs=()):
     L = header(a, complete, partial, allruns, ref_run, ref, lag_runs)
-    L.extend(claims_section(claims))
+    L.extend(claims_section(claims, with_causes=a.mode == "full"))
     L.append("## Findings\n")
     L.extend(findings(complete, series, ref_run, ref, claims))
     L.extend(direct_section(complete, lag_runs))
