@@ -1,11 +1,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
 #include "granheat/core/error.hpp"
+#include "granheat/core/format.hpp"
 #include "granheat/core/parallel.hpp"
 #include "granheat/core/stop_flag.hpp"
 #include "granheat/thermal/thermal_integrator.hpp"
@@ -14,11 +14,7 @@ namespace granheat {
 
 namespace {
 
-std::string format_real(Real x) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.6g", x);
-  return buffer;
-}
+std::string format_real(Real x) { return format("%.6g", x); }
 
 }  // namespace
 
