@@ -398,11 +398,6 @@ TEST(ConfigErrors, TableOfBadInputs) {
        {},
        "thermal.measure_tensor",
        "set thermal.enabled = true"},
-      {"tensor with gradient",
-       "[thermal]\nenabled = true\nmeasure_tensor = true\ngradient = [1, 0, 0]\n",
-       {},
-       "thermal.measure_tensor",
-       "tensor mode imposes its own three gradients"},
       // overrides
       {"override without '='", "", {"material.friction"}, "material.friction", "no '='"},
       {"override without a dot", "", {"friction=0.2"}, "friction", "malformed override 'friction=0.2'"},

@@ -9,6 +9,7 @@
 
 #include "granheat/app/batch.hpp"
 #include "granheat/app/checkpoint.hpp"
+#include "granheat/app/simulation.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/io/file_lock.hpp"
 #include "granheat/io/hdf5_file.hpp"
@@ -89,12 +90,8 @@ void set_parameters(RunInfo& info, const io::Hdf5File& f) {
     info.friction = c.material.friction;
     info.grains = static_cast<long>(c.grains.count);
     info.target_strain = c.loading.strain;
-    if (c.thermal.enabled) {
-      if (c.thermal.measure_tensor)
-        info.gradients = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-      else
-        info.gradients = {c.thermal.gradient};
-    }
+    if (c.thermal.enabled)
+      for (const Vec3& g : Simulation::imposed_gradients(c.thermal)) info.gradients.push_back({g.x(), g.y(), g.z()});
   }
   const std::vector<std::string> snapshots = f.list_children("/snapshots");
   info.snapshots = static_cast<long>(snapshots.size());

@@ -630,13 +630,6 @@ void check_and_complete(Config& c) {
   if (!l.inertial_number && !l.shear_rate) l.inertial_number = 0.1;
 
   const ThermalConfig& t = c.thermal;
-  if (!t.enabled && !is_zero(t.gradient)) {
-    throw ConfigError("thermal.gradient", "a non-zero gradient needs the thermal model: set thermal.enabled = true");
-  }
-  if (!t.enabled && t.measure_tensor) {
-    throw ConfigError("thermal.measure_tensor",
-                      "the tensor measurement needs the thermal model: set thermal.enabled = true");
-  }
   if (l.shear_rate && *l.shear_rate == 0.0) {
     if (l.strain > 0)
       throw ConfigError("loading.strain",
@@ -669,13 +662,6 @@ void check_and_complete(Config& c) {
   if (h.ambient_cycle_amplitude > 0 && t.ambient_coefficient <= 0)
     throw ConfigError("heating.ambient_cycle_amplitude",
                       "cycles the ambient temperature, which needs thermal.ambient_coefficient > 0");
-  if (c.output.profile_bins > 0 && !t.enabled)
-    throw ConfigError("output.profile_bins", "the temperature profile needs the thermal model");
-  if (t.measure_tensor && !is_zero(t.gradient)) {
-    throw ConfigError("thermal.measure_tensor",
-                      "contradicts a non-zero thermal.gradient: the tensor mode imposes its own "
-                      "three gradients (set thermal.gradient = [0, 0, 0])");
-  }
   // The tensor mode integrates three fields that differ only by their
   // gradient; heat sources and temperature-dependent sizes have one
   // temperature, not three.
@@ -917,6 +903,35 @@ KeyOrigins key_origins(const toml::table& doc, const OverrideNotes& notes) {
   return keys;
 }
 
+// How explicitly a key is set: on the command line (2), in the file (1),
+// not at all (0).
+int precedence(const KeyOrigins& keys, std::string_view key) {
+  if (keys.overridden.contains(key)) return 2;
+  return keys.in_file.contains(key) ? 1 : 0;
+}
+
+// thermal.enabled = false takes the thermal outputs (the imposed gradient,
+// the tensor mode, the temperature profile) with it when they were set less
+// explicitly (`--set thermal.enabled=false` on a file that measures);
+// set as explicitly as thermal.enabled or more, they contradict it.
+void thermal_outputs_follow_enabled(Config& c, const KeyOrigins& keys) {
+  if (c.thermal.enabled) return;
+  const int enabled = precedence(keys, "thermal.enabled");
+  auto follow = [&](const char* key, bool on, const char* off, auto&& switch_off) {
+    if (!on) return;
+    if (precedence(keys, key) < enabled) {
+      switch_off();
+      return;
+    }
+    throw ConfigError(key, std::string("needs the thermal model, but thermal.enabled = false") +
+                               (enabled == 0 ? " (the default)" : "") + ": set thermal.enabled = true, or for a run " +
+                               "without the thermal model set " + key + " = " + off + " too");
+  };
+  follow("thermal.gradient", !is_zero(c.thermal.gradient), "[0, 0, 0]", [&] { c.thermal.gradient = {0, 0, 0}; });
+  follow("thermal.measure_tensor", c.thermal.measure_tensor, "false", [&] { c.thermal.measure_tensor = false; });
+  follow("output.profile_bins", c.output.profile_bins > 0, "0", [&] { c.output.profile_bins = 0; });
+}
+
 // ------------------------------------------------------------------ reading
 
 // Config files are small; a bound keeps a device (/dev/zero) or a huge file
@@ -1009,8 +1024,10 @@ Config parse_config(const std::string& toml_text, const std::vector<std::string>
   try {
     read_document(doc, config);
     complete_from_data_file(config, doc, base_dir);
+    const KeyOrigins keys = key_origins(doc, notes);
+    thermal_outputs_follow_enabled(config, keys);
     check_and_complete(config);
-    check_derived(config, key_origins(doc, notes));
+    check_derived(config, keys);
   } catch (const ConfigError& e) {
     // Errors about a key set by an override say so.
     const auto note = notes.find(e.key);
