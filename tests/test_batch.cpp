@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
@@ -71,6 +72,56 @@ TEST(SteadyStatistics, DegenerateSeries) {
   EXPECT_EQ(c.stderr_mean, 0.0);
   EXPECT_TRUE(std::isnan(steady_statistics(std::vector<double>{}).mean));
   EXPECT_TRUE(std::isnan(steady_statistics(std::vector<double>{1.0}).stderr_mean));
+}
+
+// The rate of a cumulative quantity: first to last sample over the time
+// between, the standard error from the per-interval rates.
+TEST(SteadyRate, IsTheSlopeFromTheFirstToTheLastSample) {
+  const std::vector<double> t = {1.0, 2.0, 3.0, 4.0, 5.0};
+  const std::vector<double> x = {10.0, 12.0, 15.0, 16.0, 18.0};  // per-interval rates 2, 3, 1, 2
+  const SteadyStatistics r = steady_rate(t, x);
+  EXPECT_EQ(r.samples, 5u);
+  EXPECT_EQ(r.mean, 2.0);
+  EXPECT_EQ(r.stderr_mean, steady_statistics(std::vector<double>{2.0, 3.0, 1.0, 2.0}).stderr_mean);
+  EXPECT_GT(r.stderr_mean, 0.0);
+  EXPECT_TRUE(std::isnan(steady_rate(std::vector<double>{1.0}, std::vector<double>{2.0}).mean));
+  EXPECT_TRUE(std::isnan(steady_rate(std::vector<double>{}, std::vector<double>{}).mean));
+}
+
+// An output heated at a constant rate (heat_generated = 0.5 t, work 0.75 t
+// plus a start-up offset): the summary has the two rates, with no
+// uncertainty, and no means of the totals.
+TEST(SteadyRate, SummaryReportsTheRateOfTheCumulativeColumns) {
+  const fs::path path = scratch_dir("rate") / "constant_rate.h5";
+  std::vector<double> time, strain, heat, work, z;
+  for (int k = 0; k < 20; ++k) {
+    time.push_back(0.125 * k);
+    strain.push_back(0.05 * k);
+    heat.push_back(0.5 * time.back());
+    work.push_back(3.0 + 0.75 * time.back());
+    z.push_back(4.0 + (k % 2));
+  }
+  {
+    io::Hdf5File f = io::Hdf5File::create(path.string());
+    const std::vector<std::uint64_t> rows = {time.size()};
+    f.write_dataset("/timeseries/time", time, rows);
+    f.write_dataset("/timeseries/strain", strain, rows);
+    f.write_dataset("/timeseries/heat_generated", heat, rows);
+    f.write_dataset("/timeseries/external_work", work, rows);
+    f.write_dataset("/timeseries/Z", z, rows);
+  }
+  const RunSteadyStatistics s = steady_run_statistics(io::Hdf5File::open_read(path.string()), 0.5);
+  EXPECT_EQ(s.samples, 10u);
+  std::map<std::string, SteadyStatistics> by_name(s.quantities.begin(), s.quantities.end());
+  EXPECT_FALSE(by_name.contains("heat_generated"));
+  EXPECT_FALSE(by_name.contains("external_work"));
+  ASSERT_TRUE(by_name.contains("heat_generated_rate"));
+  ASSERT_TRUE(by_name.contains("external_work_rate"));
+  EXPECT_DOUBLE_EQ(by_name["heat_generated_rate"].mean, 0.5);
+  EXPECT_DOUBLE_EQ(by_name["external_work_rate"].mean, 0.75);
+  EXPECT_NEAR(by_name["heat_generated_rate"].stderr_mean, 0.0, 1e-12);
+  EXPECT_EQ(by_name["heat_generated_rate"].samples, 10u);
+  EXPECT_EQ(by_name["Z"].mean, 4.5);
 }
 
 TEST(Sweep, ProductAndZipModes) {
@@ -227,6 +278,10 @@ steady_from_strain = 0.1
   EXPECT_NE(header.find("material.friction"), std::string::npos);
   EXPECT_NE(header.find("k_sum_yy_mean"), std::string::npos);
   EXPECT_NE(header.find("k_direct1_stderr"), std::string::npos);
+  EXPECT_NE(header.find(",external_work_rate_mean,external_work_rate_stderr"), std::string::npos) << header;
+  EXPECT_NE(header.find(",heat_generated_rate_mean,"), std::string::npos) << header;
+  EXPECT_EQ(header.find(",external_work_mean"), std::string::npos) << header;
+  EXPECT_EQ(header.find(",heat_generated_mean"), std::string::npos) << header;
   int lines = 0;
   while (std::getline(csv, line)) {
     ++lines;

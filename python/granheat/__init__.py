@@ -13,8 +13,8 @@ A missing, non-HDF5, truncated or foreign file raises GranheatFileError
 (an OSError) naming the file and the reason."""
 from .errors import GranheatFileError
 from .output import Run, Snapshot, Timeseries, open  # noqa: A004
-from .steady import SteadyStatistics, split_components, steady_statistics
+from .steady import CUMULATIVE, SteadyStatistics, split_components, steady_rate, steady_statistics
 from .summary import Summary, read_summary
 
-__all__ = ["GranheatFileError", "Run", "Snapshot", "SteadyStatistics", "Summary", "Timeseries", "open",
-           "read_summary", "split_components", "steady_statistics"]
+__all__ = ["CUMULATIVE", "GranheatFileError", "Run", "Snapshot", "SteadyStatistics", "Summary", "Timeseries", "open",
+           "read_summary", "split_components", "steady_rate", "steady_statistics"]

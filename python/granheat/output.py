@@ -13,7 +13,7 @@ import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .errors import GranheatFileError  # noqa: E402
-from .steady import split_components, steady_statistics  # noqa: E402
+from .steady import CUMULATIVE, split_components, steady_rate, steady_statistics  # noqa: E402
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
@@ -198,7 +198,9 @@ class Run:
         """Steady-state statistics of every time-series column over the rows
         with strain >= from_strain (default: half of loading.strain, as
         `granheat batch` without steady_from_strain): column name ->
-        SteadyStatistics(samples, mean, std, stderr, tau_int). The same
+        SteadyStatistics(samples, mean, std, stderr, tau_int); the cumulative
+        external_work and heat_generated as their rate over the window
+        (external_work_rate, heat_generated_rate: steady_rate). The same
         numbers as the batch summary (summary.h5) of this run."""
         if from_strain is None:
             from_strain = 0.5 * float(self.config.get("loading", {}).get("strain", 0.0))
@@ -206,10 +208,16 @@ class Run:
         if "strain" not in raw:
             return {}
         keep = np.flatnonzero(raw["strain"] >= from_strain)
+        def window(col):
+            return col[keep[keep < col.shape[0]]]
+
         out = {}
         for dataset in sorted(raw):
             for name, col in split_components(dataset, raw[dataset]).items():
-                out[name] = steady_statistics(col[keep[keep < col.shape[0]]])
+                if name in CUMULATIVE:
+                    out[f"{name}_rate"] = steady_rate(window(raw["time"]), window(col))
+                else:
+                    out[name] = steady_statistics(window(col))
         return out
 
     def close(self):

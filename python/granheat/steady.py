@@ -6,12 +6,20 @@ steady_statistics (include/granheat/measure/steady_state.hpp) that
     tau_int = 1/2 + sum_{t=1}^{M} rho(t), M the first lag with M >= 5 tau_int,
     stderr = sqrt(var / n * 2 tau_int)     (tau_int at least 1/2).
 
+The cumulative columns (external_work, heat_generated: totals since the
+start of the run) are summarised by their rate over the window instead,
+steady_rate (steady_rate in the C++), as external_work_rate and
+heat_generated_rate.
+
 Also the split of the time-series datasets into the summary's scalar
 columns (sigma_xy, q_cond_f1_y, k_along_gradient_f0, ...)."""
 import math
 from typing import NamedTuple
 
 import numpy as np
+
+# Time-series columns that are totals since the start of the run.
+CUMULATIVE = ("external_work", "heat_generated")
 
 
 class SteadyStatistics(NamedTuple):
@@ -67,3 +75,20 @@ def split_components(name, data):
     if data.ndim == 2:
         return {f"{name}_f{f}": data[:, f] for f in range(data.shape[1])}
     return {}
+
+
+def steady_rate(t, x):
+    """The rate of a cumulative quantity x(t) over the window's samples:
+    mean = (x_last - x_first) / (t_last - t_first), the time-weighted mean of
+    the per-interval rates r_i = (x_{i+1} - x_i) / (t_{i+1} - t_i); std,
+    stderr and tau_int are those of the r_i (the standard error of their
+    mean, the rate for rows equally spaced in time); samples counts the
+    rows. Fewer than two rows give NaN."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    x = np.asarray(x, dtype=float).reshape(-1)
+    n = min(t.size, x.size)
+    t, x = t[:n], x[:n]
+    s = steady_statistics(np.diff(x) / np.diff(t) if n >= 2 else [])
+    mean = (x[-1] - x[0]) / (t[-1] - t[0]) if n >= 2 else math.nan
+    return s._replace(samples=n, mean=float(mean))
+

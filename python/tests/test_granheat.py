@@ -104,6 +104,31 @@ class TestSteady(unittest.TestCase):
                 self.assertTrue(close(st.stderr, s.stderr[col][r], 1e-12), (name, col, st.stderr, s.stderr[col][r]))
                 compared += 1
         self.assertGreater(compared, 200)
+        for col in ("external_work_rate", "heat_generated_rate"):
+            self.assertIn(col, s.mean)
+            self.assertTrue(np.all(np.isfinite(s.mean[col])), col)
+            self.assertTrue(np.all(np.isfinite(s.stderr[col])), col)
+        for cumulative in granheat.CUMULATIVE:
+            self.assertNotIn(cumulative, s.mean)
+
+    def test_cumulative_columns_are_their_rate_over_the_window(self):
+        """The shear at a constant rate does work at a steady rate: the
+        summary's rate is the slope of the time series over the window."""
+        s = granheat.read_summary(self.dir)
+        for path in self.runs:
+            r = s.runs.index(os.path.splitext(os.path.basename(path))[0])
+            with granheat.open(path) as run:
+                ts = run.timeseries
+                sel = ts["strain"] >= STEADY_FROM
+                t = ts["time"][sel]
+                for name in granheat.CUMULATIVE:
+                    x = ts[name][sel]
+                    rate = s.mean[f"{name}_rate"][r]
+                    self.assertTrue(close(rate, (x[-1] - x[0]) / (t[-1] - t[0]), 1e-12), (name, rate))
+                    self.assertGreater(rate, 0, name)
+                    # a straight-line fit over the window agrees to its curvature
+                    self.assertAlmostEqual(np.polyfit(t, x, 1)[0] / rate, 1.0, delta=0.1)
+                    self.assertLess(s.stderr[f"{name}_rate"][r], 0.2 * rate, name)
 
     def test_agrees_with_summary_csv_to_its_ten_digits(self):
         d = scratch()
@@ -124,6 +149,14 @@ class TestSteady(unittest.TestCase):
             half = 0.5 * run.config["loading"]["strain"]
             self.assertEqual(run.steady()["k1"], run.steady(from_strain=half)["k1"])
             self.assertNotEqual(run.steady(from_strain=0.0)["k1"], run.steady()["k1"])
+
+    def test_rate_of_a_linear_series_is_its_slope(self):
+        t = np.linspace(2.0, 5.0, 31)
+        r = granheat.steady_rate(t, 3.0 + 0.25 * t)
+        self.assertEqual(r.samples, 31)
+        self.assertAlmostEqual(r.mean, 0.25, places=14)
+        self.assertLess(r.stderr, 1e-12)
+        self.assertTrue(math.isnan(granheat.steady_rate([1.0], [2.0]).mean))
 
     def test_estimator(self):
         # uncorrelated-looking short series: tau_int clamps at 1/2, stderr = std / sqrt(n)

@@ -17,6 +17,7 @@
 #include <limits>
 #include <list>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <thread>
 
@@ -151,6 +152,10 @@ std::vector<Series> split_components(const std::string& name, const std::vector<
   return out;
 }
 
+// Totals since the start of the run (the energy budget): the summary has
+// their rate over the window, as <name>_rate, instead of a mean.
+bool cumulative(const std::string& column) { return column == "external_work" || column == "heat_generated"; }
+
 }  // namespace
 
 RunSteadyStatistics steady_run_statistics(const io::Hdf5File& f, double from_strain) {
@@ -158,17 +163,26 @@ RunSteadyStatistics steady_run_statistics(const io::Hdf5File& f, double from_str
   std::vector<std::size_t> keep;
   for (std::size_t k = 0; k < strain.size(); ++k)
     if (strain[k] >= from_strain) keep.push_back(k);
+  auto window_of = [&](const std::vector<double>& values) {
+    std::vector<double> window;
+    window.reserve(keep.size());
+    for (const std::size_t k : keep)
+      if (k < values.size()) window.push_back(values[k]);
+    return window;
+  };
   RunSteadyStatistics out;
   out.samples = keep.size();
+  std::optional<std::vector<double>> time_window;
   for (const std::string& name : f.list_children("/timeseries")) {
     std::vector<std::uint64_t> shape;
     const std::vector<double> data = f.read_double("/timeseries/" + name, &shape);
     for (Series& s : split_components(name, data, shape)) {
-      std::vector<double> window;
-      window.reserve(keep.size());
-      for (const std::size_t k : keep)
-        if (k < s.values.size()) window.push_back(s.values[k]);
-      out.quantities.emplace_back(s.name, steady_statistics(window));
+      if (!cumulative(s.name)) {
+        out.quantities.emplace_back(s.name, steady_statistics(window_of(s.values)));
+        continue;
+      }
+      if (!time_window) time_window = window_of(f.read_double("/timeseries/time"));
+      out.quantities.emplace_back(s.name + "_rate", steady_rate(*time_window, window_of(s.values)));
     }
   }
   return out;

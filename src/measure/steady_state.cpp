@@ -1,7 +1,9 @@
 #include "granheat/measure/steady_state.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace granheat {
 
@@ -37,6 +39,17 @@ SteadyStatistics steady_statistics(std::span<const Real> x) {
   }
   s.tau_int = std::max<Real>(tau, 0.5);
   s.stderr_mean = std::sqrt(var / n * 2.0 * s.tau_int);
+  return s;
+}
+
+SteadyStatistics steady_rate(std::span<const Real> t, std::span<const Real> x) {
+  const std::size_t n = std::min(t.size(), x.size());
+  std::vector<Real> rates;
+  rates.reserve(n);
+  for (std::size_t i = 0; i + 1 < n; ++i) rates.push_back((x[i + 1] - x[i]) / (t[i + 1] - t[i]));
+  SteadyStatistics s = steady_statistics(rates);
+  s.samples = n;
+  s.mean = n >= 2 ? (x[n - 1] - x[0]) / (t[n - 1] - t[0]) : std::numeric_limits<Real>::quiet_NaN();
   return s;
 }
 

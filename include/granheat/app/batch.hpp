@@ -107,7 +107,9 @@ void log_batch_report(const BatchReport& report, std::ostream& log);
 // The steady-state statistics of one output (the rows from strain
 // `from_strain` on) of every timeseries quantity, tensors and per-field
 // arrays split into components (sigma_xy, q_cond_f0_x, ...), in the file's
-// order. The numbers of summary.csv and of `granheat info`.
+// order; the cumulative external_work and heat_generated as their rate over
+// the window (external_work_rate, heat_generated_rate: steady_rate). The
+// numbers of summary.csv and of `granheat info`.
 struct RunSteadyStatistics {
   std::size_t samples = 0;
   std::vector<std::pair<std::string, SteadyStatistics>> quantities;

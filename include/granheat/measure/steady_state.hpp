@@ -18,4 +18,14 @@ struct SteadyStatistics {
 
 SteadyStatistics steady_statistics(std::span<const Real> x);
 
+// The rate of a cumulative quantity x(t) (a total since the start of the
+// run, whose mean over a window means nothing) over the window's samples:
+//   mean = (x_last - x_first) / (t_last - t_first),
+// the time-weighted mean of the per-interval rates
+// r_i = (x_{i+1} - x_i) / (t_{i+1} - t_i); std, tau_int and stderr_mean are
+// those of the r_i (the standard error of their mean, which is the rate for
+// rows equally spaced in time); samples counts the window's rows. Fewer
+// than two rows give NaN.
+SteadyStatistics steady_rate(std::span<const Real> t, std::span<const Real> x);
+
 }  // namespace granheat
