@@ -10,11 +10,14 @@
     granheat.read_summary("out/sweep")     # a batch's summary.h5 / .csv
 
 A missing, non-HDF5, truncated or foreign file raises GranheatFileError
-(an OSError) naming the file and the reason."""
-from .errors import GranheatFileError
+(an OSError) naming the file and the reason; a steady window after the
+run's last row (steady_rows) NoSteadyRowsError (a ValueError)."""
+from .errors import GranheatFileError, NoSteadyRowsError
 from .output import Run, Snapshot, Timeseries, open  # noqa: A004
-from .steady import CUMULATIVE, SteadyStatistics, split_components, steady_rate, steady_statistics
+from .steady import (CUMULATIVE, SteadyStatistics, report_quantities, split_components, steady_rate, steady_rows,
+                     steady_statistics)
 from .summary import Summary, read_summary
 
-__all__ = ["CUMULATIVE", "GranheatFileError", "Run", "Snapshot", "SteadyStatistics", "Summary", "Timeseries", "open",
-           "read_summary", "split_components", "steady_rate", "steady_statistics"]
+__all__ = ["CUMULATIVE", "GranheatFileError", "NoSteadyRowsError", "Run", "Snapshot", "SteadyStatistics", "Summary",
+           "Timeseries", "open", "read_summary", "report_quantities", "split_components", "steady_rate", "steady_rows",
+           "steady_statistics"]

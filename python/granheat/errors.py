@@ -1,4 +1,5 @@
-"""The one exception the package raises for a file it cannot use."""
+"""The exceptions the package raises: a file it cannot use, a steady window
+with no rows."""
 
 
 class GranheatFileError(OSError):
@@ -10,3 +11,15 @@ class GranheatFileError(OSError):
         super().__init__(f"'{path}': {reason}")
         self.path = str(path)
         self.reason = reason
+
+
+class NoSteadyRowsError(ValueError):
+    """A steady window that starts after the run's last row. str() is "no
+    steady rows after strain X (the run ends at strain Y)"; .from_strain and
+    .last_strain (None without rows) hold the two."""
+
+    def __init__(self, from_strain, last_strain):
+        ends = "has no rows" if last_strain is None else f"ends at strain {last_strain:g}"
+        super().__init__(f"no steady rows after strain {from_strain:g} (the run {ends})")
+        self.from_strain = from_strain
+        self.last_strain = last_strain

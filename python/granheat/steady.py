@@ -12,11 +12,15 @@ steady_rate (steady_rate in the C++), as external_work_rate and
 heat_generated_rate.
 
 Also the split of the time-series datasets into the summary's scalar
-columns (sigma_xy, q_cond_f1_y, k_along_gradient_f0, ...)."""
+columns (sigma_xy, q_cond_f1_y, k_along_gradient_f0, ...), the window's
+rows (steady_rows) and the quantities scripts/steady_state.py reports
+(report_quantities)."""
 import math
 from typing import NamedTuple
 
 import numpy as np
+
+from .errors import NoSteadyRowsError
 
 # Time-series columns that are totals since the start of the run.
 CUMULATIVE = ("external_work", "heat_generated")
@@ -92,3 +96,60 @@ def steady_rate(t, x):
     mean = (x[-1] - x[0]) / (t[-1] - t[0]) if n >= 2 else math.nan
     return s._replace(samples=n, mean=float(mean))
 
+
+def steady_rows(strain, from_strain):
+    """Indices of the rows with strain >= from_strain; NoSteadyRowsError
+    (naming both strains) when the run ends before."""
+    strain = np.asarray(strain, dtype=float).reshape(-1)
+    keep = np.flatnonzero(strain >= from_strain)
+    if keep.size == 0:
+        raise NoSteadyRowsError(from_strain, float(strain[-1]) if strain.size else None)
+    return keep
+
+
+def _ratio(a, b):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.asarray(a, dtype=float) / np.asarray(b, dtype=float)
+
+
+def report_quantities(ts, target_stress, gradient=None):
+    """The per-row quantities scripts/steady_state.py reports, label ->
+    array (rows of ts): stress ratios, the structure, k_sum, mu_eff and,
+    with an imposed gradient, k_direct: the tensor's components with
+    thermal.measure_tensor, else k_direct_G = k_along_gradient of the one
+    field beside k_sum along G (G.k_sum.G / |G|^2) and the advective share
+    of its flux. gradient: thermal.gradient of the config."""
+    out = {}
+    s, st = ts["sigma"], ts["sigma_t"]
+    out["sigma_yy/target"] = s[:, 1, 1] / target_stress
+    out["sigma_xy/target"] = s[:, 0, 1] / target_stress
+    out["sigma_kin_yy/tgt"] = ts["sigma_kin"][:, 1, 1] / target_stress
+    out["sigma_t_xy/sig_xy"] = _ratio(st[:, 0, 1], s[:, 0, 1])
+    out["sigma_t_yy/sig_yy"] = _ratio(st[:, 1, 1], s[:, 1, 1])
+    for k in ["beta_k", "beta_sigma", "beta_sigma_n", "Z", "Z_nonrattler", "nu", "k1", "k2", "sigma1", "sigma2"]:
+        out[k] = ts[k]
+    out["k_yy"] = ts["k_sum"][:, 1, 1]
+    out["k_zz"] = ts["k_sum"][:, 2, 2]
+    out["mu_eff"] = -_ratio(s[:, 0, 1], s[:, 1, 1])
+    if "k_direct" in ts:
+        for k in ["k_direct1", "k_direct2", "beta_k_direct"]:
+            out[k] = ts[k]
+        kd = ts["k_direct"]
+        out["k_direct_yy"] = kd[:, 1, 1]
+        out["k_direct_zz"] = kd[:, 2, 2]
+        out["k_direct1/k1"] = _ratio(ts["k_direct1"], ts["k1"])
+        out["k_direct2/k2"] = _ratio(ts["k_direct2"], ts["k2"])
+        out["asym |kxy-kyx|/k1"] = _ratio(np.abs(kd[:, 0, 1] - kd[:, 1, 0]), ts["k_direct1"])
+        qc, qa = ts["q_cond"], ts["q_adv"]
+        # advective share of the flux along each imposed gradient (field f, component f)
+        for f, axis in enumerate("xyz"):
+            out[f"q_adv/q_{axis}{axis}"] = _ratio(qa[:, f, f], qc[:, f, f] + qa[:, f, f])
+    elif "k_along_gradient" in ts and ts["k_along_gradient"].shape[1] == 1:
+        out["k_direct_G"] = ts["k_along_gradient"][:, 0]
+        g = np.asarray(gradient if gradient is not None else [0.0, 0.0, 0.0], dtype=float)
+        if np.any(g != 0):
+            k_sum_g = np.einsum("a,tab,b->t", g, ts["k_sum"], g) / g.dot(g)
+            out["k_sum_G"] = k_sum_g
+            out["k_direct_G/k_sum_G"] = _ratio(ts["k_along_gradient"][:, 0], k_sum_g)
+        out["adv share along G"] = 1.0 - _ratio(ts["k_cond_along_gradient"][:, 0], ts["k_along_gradient"][:, 0])
+    return out

@@ -61,6 +61,25 @@ def sweep():
     return _made["dir"], _made["runs"]
 
 
+def single_gradient_run():
+    """A run of the sweep's size with one imposed gradient (thermal.gradient
+    = [0, 1, 0], no tensor mode): its output path."""
+    if "single" not in _made:
+        d = scratch()
+        out = os.path.join(d, "single.h5")
+        sets = ["grains.count=60", "loading.strain=0.4", "output.every_strain=0.01", "output.snapshot_every_strain=0",
+                "preparation.compression_time=200", "preparation.relax_time=20", "thermal.measure_tensor=false",
+                "thermal.gradient=[0, 1, 0]", f'output.file="{out}"']
+        args = [binary(), "run", os.path.join(SOURCE_DIR, "configs", "default.toml")]
+        for s in sets:
+            args += ["--set", s]
+        done = subprocess.run(args, cwd=d, capture_output=True, text=True, timeout=120)
+        if done.returncode != 0:
+            raise RuntimeError(f"granheat run failed ({done.returncode}):\n{done.stderr}")
+        _made["single"] = out
+    return _made["single"]
+
+
 def scratch():
     """A fresh directory removed at exit."""
     d = tempfile.mkdtemp(prefix="granheat_py_")
