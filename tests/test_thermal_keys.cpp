@@ -46,8 +46,7 @@ void expect_contains(const std::string& text, const std::string& part) {
   EXPECT_NE(text.find(part), std::string::npos) << "'" << part << "' not in: " << text;
 }
 
-const std::string kMeasuring =
-    "[thermal]\nenabled = true\nmeasure_tensor = true\n[output]\nprofile_bins = 8\n";  // as configs/default.toml
+const std::string kMeasuring = "[thermal]\nenabled = true\nmeasure_tensor = true\n";  // as configs/default.toml
 
 // `--set thermal.enabled=false` on a file that measures: the file's thermal
 // outputs go with the model.
@@ -55,7 +54,6 @@ TEST(ThermalKeys, DisablingOnTheCommandLineSwitchesTheFilesOutputsOff) {
   const Config c = parse_config(kMeasuring, {"thermal.enabled=false"});
   EXPECT_FALSE(c.thermal.enabled);
   EXPECT_FALSE(c.thermal.measure_tensor);
-  EXPECT_EQ(c.output.profile_bins, 0);
   const Config g = parse_config("[thermal]\nenabled = true\ngradient = [0, 1, 0]\n", {"thermal.enabled=false"});
   EXPECT_EQ(g.thermal.gradient, kZero);
   // The resolved config reads back as it is.
@@ -89,7 +87,7 @@ TEST(ThermalKeys, OutputsSetAsExplicitlyAsTheDisabledModelAreRefused) {
        {"thermal.gradient=[0, 1, 0]"},
        "thermal.gradient",
        "[0, 0, 0]"},
-      {"model off by default", "output.profile_bins = 4\n", {}, "output.profile_bins", "0"},
+      {"model off by default", "thermal.measure_tensor = true\n", {}, "thermal.measure_tensor", "false"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.what);
@@ -99,7 +97,7 @@ TEST(ThermalKeys, OutputsSetAsExplicitlyAsTheDisabledModelAreRefused) {
     expect_contains(e.what(), "set thermal.enabled = true, or for a run without the thermal model set " + c.key +
                                   " = " + c.value + " too");
   }
-  expect_contains(rejection("output.profile_bins = 4\n", {}).what(), "thermal.enabled = false (the default)");
+  expect_contains(rejection("thermal.gradient = [0, 1, 0]\n", {}).what(), "thermal.enabled = false (the default)");
   expect_contains(rejection(kMeasuring, {"thermal.enabled=false", "thermal.measure_tensor=true"}).what(),
                   "(override 'thermal.measure_tensor=true')");
 }

@@ -662,6 +662,8 @@ void check_and_complete(Config& c) {
   if (h.ambient_cycle_amplitude > 0 && t.ambient_coefficient <= 0)
     throw ConfigError("heating.ambient_cycle_amplitude",
                       "cycles the ambient temperature, which needs thermal.ambient_coefficient > 0");
+  if (c.output.profile_bins > 0 && !t.enabled)
+    throw ConfigError("output.profile_bins", "the temperature profile needs the thermal model");
   // The tensor mode integrates three fields that differ only by their
   // gradient; heat sources and temperature-dependent sizes have one
   // temperature, not three.
@@ -910,10 +912,9 @@ int precedence(const KeyOrigins& keys, std::string_view key) {
   return keys.in_file.contains(key) ? 1 : 0;
 }
 
-// thermal.enabled = false takes the thermal outputs (the imposed gradient,
-// the tensor mode, the temperature profile) with it when they were set less
-// explicitly (`--set thermal.enabled=false` on a file that measures);
-// set as explicitly as thermal.enabled or more, they contradict it.
+// thermal.enabled = false takes the thermal measurements (the imposed
+// gradient, the tensor mode) with it when they were set less explicitly (`--set thermal.enabled=false` on a file that
+// measures); set as explicitly as thermal.enabled or more, they contradict it.
 void thermal_outputs_follow_enabled(Config& c, const KeyOrigins& keys) {
   if (c.thermal.enabled) return;
   const int enabled = precedence(keys, "thermal.enabled");
@@ -929,7 +930,6 @@ void thermal_outputs_follow_enabled(Config& c, const KeyOrigins& keys) {
   };
   follow("thermal.gradient", !is_zero(c.thermal.gradient), "[0, 0, 0]", [&] { c.thermal.gradient = {0, 0, 0}; });
   follow("thermal.measure_tensor", c.thermal.measure_tensor, "false", [&] { c.thermal.measure_tensor = false; });
-  follow("output.profile_bins", c.output.profile_bins > 0, "0", [&] { c.output.profile_bins = 0; });
 }
 
 // ------------------------------------------------------------------ reading
