@@ -288,23 +288,33 @@ void require_class(hid_t type, H5T_class_t expected, const std::string& what) {
 // the arrays of a small run, a bounded chunk cache for big ones.
 constexpr std::size_t kChecksumChunkBytes = std::size_t{1} << 20;
 
+// Deflate level of compressed datasets: level 1 gains most of what higher
+// levels gain on shuffled doubles, at the least cost.
+constexpr unsigned kDeflateLevel = 1;
+
 // Creation properties of a fixed dataset: default (contiguous), or chunked
-// with the Fletcher-32 filter.
-Handle fixed_layout(const std::vector<std::uint64_t>& shape, Checksum checksum, std::size_t value_bytes,
-                    const std::string& where) {
+// with the Fletcher-32 filter and/or shuffle + deflate.
+Handle fixed_layout(const std::vector<std::uint64_t>& shape, Checksum checksum, Compression compression,
+                    std::size_t value_bytes, const std::string& where) {
   Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   if (!dcpl.valid()) fail("cannot create the storage properties of " + where);
-  if (checksum == Checksum::none || shape.empty() || product(shape) == 0) return dcpl;
+  const bool checked = checksum != Checksum::none, compressed = compression != Compression::none;
+  if ((!checked && !compressed) || shape.empty() || product(shape) == 0) return dcpl;
   std::vector<hsize_t> chunk = to_hsize(shape);
   const std::uint64_t row_bytes = value_bytes * (product(shape) / shape[0]);
   chunk[0] = std::clamp<hsize_t>(kChecksumChunkBytes / std::max<std::uint64_t>(1, row_bytes), 1, shape[0]);
-  if (H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0 || H5Pset_fletcher32(dcpl.get()) < 0)
-    fail("cannot set up the checksum of " + where);
+  if (H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0)
+    fail("cannot set up the chunks of " + where);
+  // Filters run in the order set: shuffle, deflate, then the checksum of the stored bytes.
+  if (compressed && (H5Pset_shuffle(dcpl.get()) < 0 || H5Pset_deflate(dcpl.get(), kDeflateLevel) < 0))
+    fail("cannot set up the compression of " + where);
+  if (checked && H5Pset_fletcher32(dcpl.get()) < 0) fail("cannot set up the checksum of " + where);
   return dcpl;
 }
 
 void write_fixed(hid_t file, const std::string& file_path, const std::string& path, const void* data, std::size_t size,
-                 const std::vector<std::uint64_t>& shape, hid_t file_type, hid_t mem_type, Checksum checksum) {
+                 const std::vector<std::uint64_t>& shape, hid_t file_type, hid_t mem_type, Checksum checksum,
+                 Compression compression) {
   const std::string where = "dataset " + in_file(path, file_path);
   if (product(shape) != size)
     throw IoError("cannot write " + where + ": shape " + shape_string(to_hsize(shape)) + " does not hold " +
@@ -319,7 +329,7 @@ void write_fixed(hid_t file, const std::string& file_path, const std::string& pa
   // write is issued; h5py then reads e.g. shape (0, 3).
   Handle space = make_space(to_hsize(shape));
   Handle lcpl = intermediate_groups_lcpl();
-  Handle dcpl = fixed_layout(shape, checksum, H5Tget_size(file_type), where);
+  Handle dcpl = fixed_layout(shape, checksum, compression, H5Tget_size(file_type), where);
   Handle dset(H5Dcreate2(file, path.c_str(), file_type, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
   if (!dset.valid()) fail("cannot create " + where);
   if (size > 0 && H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
@@ -607,6 +617,28 @@ bool Hdf5File::has_attribute(const std::string& object_path, const std::string& 
   return found > 0;
 }
 
+namespace {
+// H5Aiterate2 callback: appends the attribute name to a std::vector<std::string>.
+herr_t append_attribute_name(hid_t /*object*/, const char* name, const H5A_info_t* /*info*/, void* names) {
+  try {
+    static_cast<std::vector<std::string>*>(names)->emplace_back(name);
+  } catch (...) {
+    return -1;  // never let an exception cross the C library
+  }
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> Hdf5File::list_attributes(const std::string& object_path) const {
+  Handle obj = open_object(file_, path_, object_path);
+  std::vector<std::string> names;
+  hsize_t next = 0;
+  if (H5Aiterate2(obj.get(), H5_INDEX_NAME, H5_ITER_NATIVE, &next, append_attribute_name, &names) < 0)
+    fail("cannot list the attributes of " + in_file(object_path, path_));
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 void Hdf5File::create_group(const std::string& group_path) {
   const std::string where = "group " + in_file(group_path, path_);
   if (object_exists(file_, group_path)) {
@@ -701,13 +733,32 @@ std::string Hdf5File::read_attribute_string(const std::string& object_path, cons
 }
 
 void Hdf5File::write_dataset(const std::string& path, std::span<const double> data,
-                             const std::vector<std::uint64_t>& shape, Checksum checksum) {
-  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, checksum);
+                             const std::vector<std::uint64_t>& shape, Checksum checksum, Compression compression) {
+  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, checksum,
+              compression);
 }
 
 void Hdf5File::write_dataset(const std::string& path, std::span<const std::int64_t> data,
-                             const std::vector<std::uint64_t>& shape, Checksum checksum) {
-  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_STD_I64LE, H5T_NATIVE_INT64, checksum);
+                             const std::vector<std::uint64_t>& shape, Checksum checksum, Compression compression) {
+  write_fixed(file_, path_, path, data.data(), data.size(), shape, H5T_STD_I64LE, H5T_NATIVE_INT64, checksum,
+              compression);
+}
+
+bool Hdf5File::is_compressed(const std::string& path) const {
+  const std::string where = "dataset " + in_file(path, path_);
+  Handle dset = open_dataset(file_, path_, path);
+  Handle dcpl(H5Dget_create_plist(dset.get()), H5Pclose);
+  if (!dcpl.valid()) fail("cannot read the storage properties of " + where);
+  const int filters = H5Pget_nfilters(dcpl.get());
+  if (filters < 0) fail("cannot read the filters of " + where);
+  for (int k = 0; k < filters; ++k) {
+    unsigned flags = 0, config = 0;
+    std::size_t values = 0;
+    if (H5Pget_filter2(dcpl.get(), static_cast<unsigned>(k), &flags, &values, nullptr, 0, nullptr, &config) ==
+        H5Z_FILTER_DEFLATE)
+      return true;
+  }
+  return false;
 }
 
 std::vector<RawExtent> Hdf5File::raw_extents(const std::string& path) const {

@@ -26,6 +26,11 @@ namespace granheat::io {
 // (datasets of zero elements are always plain: there is nothing to check).
 enum class Checksum { none, fletcher32 };
 
+// Compression of a fixed dataset: none, or chunked with the shuffle and
+// deflate filters (lossless; any HDF5 reader with zlib, h5py included,
+// reads it). Datasets of zero elements are always plain.
+enum class Compression { none, deflate };
+
 // Where a dataset's raw bytes lie in the file (one extent per chunk).
 struct RawExtent {
   std::uint64_t offset = 0, size = 0;
@@ -53,6 +58,8 @@ class Hdf5File {
   bool exists(const std::string& object_path) const;
   // True if the object (which must exist) carries an attribute of that name.
   bool has_attribute(const std::string& object_path, const std::string& name) const;
+  // The names of the object's attributes, sorted.
+  std::vector<std::string> list_attributes(const std::string& object_path) const;
   // Creates missing intermediate groups; fine if the group already exists.
   void create_group(const std::string& group_path);
   std::vector<std::string> list_children(const std::string& group_path) const;  // sorted names
@@ -81,9 +88,12 @@ class Hdf5File {
   // dataset at `path` is replaced. The product of `shape` must equal
   // data.size(); shape {} is a scalar, zero extents (e.g. {0, 3}) are allowed.
   void write_dataset(const std::string& path, std::span<const double> data, const std::vector<std::uint64_t>& shape,
-                     Checksum checksum = Checksum::none);
+                     Checksum checksum = Checksum::none, Compression compression = Compression::none);
   void write_dataset(const std::string& path, std::span<const std::int64_t> data,
-                     const std::vector<std::uint64_t>& shape, Checksum checksum = Checksum::none);
+                     const std::vector<std::uint64_t>& shape, Checksum checksum = Checksum::none,
+                     Compression compression = Compression::none);
+  // True if the dataset at `path` is stored with the deflate filter.
+  bool is_compressed(const std::string& path) const;
   // The file extents of a dataset's allocated raw data (for tools and tests
   // that inspect or damage it); empty if nothing was written.
   std::vector<RawExtent> raw_extents(const std::string& path) const;
