@@ -329,6 +329,18 @@ Field with_data_file(Field f) {
   return f;
 }
 
+// A key written back only when it differs from its default, so that the
+// resolved config of a run that does not set it reads as before.
+template <class Get>
+Field unless_default(Field f, Get get) {
+  auto write = std::move(f.write);
+  f.write = [write, get](const Config& c) -> std::optional<std::string> {
+    if (get(c) == get(Config{})) return std::nullopt;
+    return write(c);
+  };
+  return f;
+}
+
 std::optional<std::string> any_string(const std::string&) { return std::nullopt; }
 
 // Section name, key name and member accessor from one spelling, so that they
@@ -415,6 +427,7 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(output, every_time), non_negative),
       real(GH_FIELD(output, snapshot_every_time), non_negative),
       integer(GH_FIELD(output, profile_bins), closed(0, 100000)),
+      unless_default(boolean(GH_FIELD(output, compression)), [](const Config& c) { return c.output.compression; }),
   };
   return fields;
 }

@@ -15,8 +15,9 @@
 namespace granheat {
 namespace {
 
-// The key that names where a run writes, not what it computes.
+// The keys that name where and how a run writes, not what it computes.
 constexpr const char* kOutputFileKey = "output.file";
+constexpr const char* kOutputCompressionKey = "output.compression";
 
 // FNV-1a, 64 bits: stable across builds and platforms (std::hash is not).
 std::uint64_t fnv1a(const std::string& text) {
@@ -53,6 +54,7 @@ std::map<std::string, std::string> resolved_values(const std::string& text) {
   std::map<std::string, std::string> values;
   flatten(toml::parse(config_to_toml(parse_config(text))), "", values);
   values.erase(kOutputFileKey);
+  values.erase(kOutputCompressionKey);
   return values;
 }
 
@@ -61,6 +63,7 @@ std::map<std::string, std::string> resolved_values(const std::string& text) {
 std::string config_hash(const Config& config) {
   Config identity = config;
   identity.output.file.clear();
+  identity.output.compression = Config{}.output.compression;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(config_to_toml(identity))));
   return hex;

@@ -116,6 +116,7 @@ struct OutputConfig {
   double every_time = 0.0;               // static runs: timeseries interval (0: duration / 100)
   double snapshot_every_time = 0.0;      // static runs: snapshot interval (0: none)
   std::int64_t profile_bins = 0;         // mean temperature profile along y in this many bins (0: off)
+  bool compression = false;              // snapshot datasets with HDF5 shuffle + deflate
 };
 
 struct Config {

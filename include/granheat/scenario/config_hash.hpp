@@ -10,13 +10,14 @@
 
 namespace granheat {
 
-// A hash (16 hex digits) of the resolved config, output.file aside: the same
-// run may be continued into, or planned under, another spelling of its path.
+// A hash (16 hex digits) of the resolved config, output.file and
+// output.compression aside: the same run may be continued into, or planned
+// under, another spelling of its path, and compression changes no result.
 std::string config_hash(const Config& config);
 
 // The keys whose resolved values differ between two configs given as TOML
 // text (each parsed through parse_config, defaults filled), output.file
-// aside, as "key: A -> B", in config_keys() order; at most `max_keys`, then
+// and output.compression aside, as "key: A -> B", in config_keys() order; at most `max_keys`, then
 // one "... and N more". A text that does not parse gives one entry saying so.
 std::vector<std::string> config_differences(const std::string& a_toml, const std::string& b_toml,
                                             std::size_t max_keys = 10);
