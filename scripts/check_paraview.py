@@ -58,7 +58,7 @@ def check(xdmf):
                                   ("angular_velocity", "angular_velocities"), ("temperature", "temperature")]:
                 np.testing.assert_array_equal(np.ravel(grains.PointData[name]), np.ravel(s[dataset][()]))
                 arrays += 1
-            for name in ["normal_force", "tangential_force", "contact_radius"]:
+            for name in ["normal_force", "tangential_force", "contact_radius", "conductance", "heat_flow"]:
                 np.testing.assert_array_equal(np.ravel(contacts.CellData[name]), np.ravel(s["contacts"][name][()]))
                 arrays += 1
             assert cell.CellData["shear_offset"][0] == s.attrs["shear_offset"]

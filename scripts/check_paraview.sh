@@ -9,6 +9,8 @@
 # Xdmf3ReaderS for the point count; under xvfb-run), checks every time
 # step's points, cells, array names and values against the HDF5 file, and
 # renders the last snapshot into PNG (default docs/images/paraview_last_snapshot.png).
+# The run's snapshots are compressed (output.compression): ParaView reads
+# them through its HDF5 with the deflate filter.
 # Needs Debian's paraview (pvpython) with python3-h5py. Exit 0 when all holds.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -21,7 +23,7 @@ trap 'rm -rf "$WORK"' EXIT
 "$BUILD/granheat" run "$ROOT/configs/default.toml" -o "$WORK/run.h5" \
   --set grains.count=400 --set loading.strain=0.5 --set output.every_strain=0.05 \
   --set output.snapshot_every_strain=0.1 --set preparation.relax_time=50 \
-  --set output.progress_every_seconds=1e9 >"$WORK/run.log" 2>&1 || { cat "$WORK/run.log" >&2; exit 1; }
+  --set output.progress_every_seconds=1e9 --set output.compression=true >"$WORK/run.log" 2>&1 || { cat "$WORK/run.log" >&2; exit 1; }
 mkdir -p "$(dirname "$PNG")"
 # Rendering needs an X server (Debian's ParaView has no EGL/OSMesa): a
 # virtual one when xvfb-run is there, else ParaView's offscreen window.

@@ -3,7 +3,8 @@
 
     check_xdmf_meshio.py GRANHEAT_BINARY CONFIG
 
-Runs a small thermal run, then opens each temporal collection of OUT.xdmf
+Runs a small thermal run, plain and with output.compression (the
+snapshots stored with shuffle + deflate), then opens each temporal collection of OUT.xdmf
 (grains, contacts, cell) with meshio.xdmf.TimeSeriesReader and checks the
 point and cell counts, the array names and the values against h5py. meshio
 reads the last collection of a file, so each collection is also written
@@ -25,10 +26,10 @@ except ImportError as e:
     sys.exit(77)
 
 
-def run(binary, config, out):
+def run(binary, config, out, compression):
     args = [binary, "run", config, "-o", str(out), "--set", "grains.count=120", "--set", "loading.strain=0.3",
             "--set", "output.every_strain=0.05", "--set", "output.snapshot_every_strain=0.1",
-            "--set", "preparation.relax_time=50"]
+            "--set", "preparation.relax_time=50", "--set", f"output.compression={str(compression).lower()}"]
     subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -46,9 +47,14 @@ def collection_alone(xdmf, name):
 
 def main():
     binary, config = sys.argv[1], sys.argv[2]
+    for compression in (False, True):
+        check(binary, config, compression)
+
+
+def check(binary, config, compression):
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run.h5"
-        run(binary, config, out)
+        run(binary, config, out, compression)
         xdmf = out.with_suffix(".xdmf")
         root = ET.parse(xdmf).getroot()
         assert root.tag == "Xdmf" and root.get("Version") == "3.0"
@@ -57,6 +63,7 @@ def main():
         with h5py.File(out, "r") as f:
             snaps = [f["snapshots"][k] for k in sorted(f["snapshots"])]
             assert len(snaps) >= 3
+            assert (snaps[0]["positions"].compression == "gzip") == compression
             checks = 0
 
             # The whole file: meshio takes its last collection, the grains.
@@ -96,7 +103,9 @@ def main():
                 for k, s in enumerate(snaps):
                     t, _, cell_data = reader.read_data(k)
                     assert t == s.attrs["time"]
-                    assert sorted(cell_data) == ["contact_radius", "normal_force", "tangential_force"]
+                    assert sorted(cell_data) == ["conductance", "contact_radius", "heat_flow", "normal_force",
+                                                 "tangential_force"], sorted(cell_data)
+                    assert cell_data["heat_flow"][0].shape == (len(s["contacts/pairs"]), 3)
                     for name in cell_data:
                         np.testing.assert_array_equal(cell_data[name][0], s["contacts"][name][()])
                         checks += 1
@@ -117,7 +126,8 @@ def main():
                     for name in ["sigma", "sigma_kin", "k_sum", "k_direct", "k_direct_cond"]:
                         np.testing.assert_array_equal(np.ravel(cell_data[name][0]), np.ravel(s[name][()]))
                         checks += 1
-        print(f"meshio read {len(snaps)} snapshots of {xdmf.name}: {checks} arrays equal to h5py")
+        kind = "compressed" if compression else "plain"
+        print(f"meshio read {len(snaps)} snapshots of {xdmf.name} ({kind}): {checks} arrays equal to h5py")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/scenario/config.hpp"
+#include "granheat/scenario/config_hash.hpp"
 #include "granheat/scenario/model_from_config.hpp"
 
 namespace granheat {
@@ -215,12 +216,28 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
   }
   for (const std::string& key : config_keys()) {
     const std::string name = key.substr(key.find('.') + 1);
-    // (data_file and max_overlap are written only for a run from a data file)
-    const bool unset_optional =
-        name == "normal_stress" || name == "shear_rate" || name == "data_file" || name == "max_overlap";
+    // (data_file and max_overlap are written only for a run from a data
+    // file, compression only when set)
+    const bool unset_optional = name == "normal_stress" || name == "shear_rate" || name == "data_file" ||
+                                name == "max_overlap" || name == "compression";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 66u);
+  EXPECT_EQ(config_keys().size(), 67u);
+}
+
+// output.compression changes how snapshots are stored, not what a run
+// computes: the resolved config of a run without it reads as before, and it
+// is no part of the run's identity.
+TEST(ConfigRoundTrip, CompressionIsWrittenOnlyWhenSetAndIsNoPartOfTheIdentity) {
+  const Config plain = parse_config(""), compressed = parse_config("[output]\ncompression = true\n");
+  EXPECT_FALSE(plain.output.compression);
+  EXPECT_TRUE(compressed.output.compression);
+  EXPECT_EQ(config_to_toml(plain).find("\ncompression = "), std::string::npos);
+  EXPECT_NE(config_to_toml(compressed).find("\ncompression = true\n"), std::string::npos);
+  EXPECT_TRUE(parse_config(config_to_toml(compressed)).output.compression);
+  EXPECT_EQ(config_hash(plain), config_hash(compressed));
+  EXPECT_TRUE(config_differences(config_to_toml(plain), config_to_toml(compressed)).empty());
+  EXPECT_NE(config_hash(plain), config_hash(parse_config("[output]\nevery_strain = 0.05\n")));
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {

@@ -430,7 +430,8 @@ RunSummary resume_simulation(const std::string& checkpoint, const std::string& o
   verify_restart_output(checkpoint, header);
   // The whole checkpoint is read (checksums, finite values) before the output is touched.
   Simulation sim = load_checkpoint_simulation(checkpoint, header.config);
-  OutputWriter out = OutputWriter::reopen(header.output, header.progress.rows, header.progress.snapshots);
+  OutputWriter out = OutputWriter::reopen(header.output, header.progress.rows, header.progress.snapshots,
+                                          header.config.output.compression);
   out.set_attribute("status", std::string("running"));
   out.flush();
   return guarded(out, log, [&] { return shear(sim, out, header.progress, header.output, log, wall, options.quiet); });

@@ -6,7 +6,9 @@
 #include <cstdlib>
 #include <numeric>
 
+#include "granheat/contact/conduction.hpp"
 #include "granheat/core/error.hpp"
+#include "granheat/io/output_schema.hpp"
 #include "granheat/io/xdmf_writer.hpp"
 
 namespace granheat {
@@ -31,7 +33,8 @@ std::vector<double> flatten(const std::vector<Vec3>& v, const std::vector<std::s
 }  // namespace
 
 OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h)
-    : file_(io::Hdf5File::create(path)), xdmf_(path) {
+    : file_(io::Hdf5File::create(path)), xdmf_(path),
+      compression_(h.compression ? io::Compression::deflate : io::Compression::none) {
   file_.set_attribute("/", "granheat_version", std::string(GRANHEAT_VERSION));
   file_.set_attribute("/", "config", h.config);
   if (!h.config_hash.empty()) file_.set_attribute("/", "config_hash", h.config_hash);
@@ -49,10 +52,29 @@ OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h)
     file_.set_attribute("/", "thermal_time_scale", h.thermal_time_scale);
     file_.set_attribute("/", "thermal_fields", static_cast<std::int64_t>(h.thermal_tensor ? 3 : 1));
   }
+  io::write_schema_header(file_);
   file_.create_group("/timeseries");
   file_.create_group("/snapshots");
   flush();
   xdmf_.write();
+}
+
+void OutputWriter::describe_timeseries() {
+  const std::vector<std::string> names = file_.list_children("/timeseries");
+  if (names.empty()) return;  // the first row is not written yet
+  for (const std::string& name : names) io::describe_dataset(file_, "/timeseries/" + name, io::SchemaPlace::timeseries);
+  timeseries_described_ = true;
+}
+
+void OutputWriter::write_snapshot_dataset(const std::string& path, std::span<const double> data,
+                                          const std::vector<std::uint64_t>& shape, io::SchemaPlace place) {
+  file_.write_dataset(path, data, shape, io::Checksum::none, compression_);
+  io::describe_dataset(file_, path, place);
+}
+void OutputWriter::write_snapshot_dataset(const std::string& path, std::span<const std::int64_t> data,
+                                          const std::vector<std::uint64_t>& shape, io::SchemaPlace place) {
+  file_.write_dataset(path, data, shape, io::Checksum::none, compression_);
+  io::describe_dataset(file_, path, place);
 }
 
 // The least room kept ahead of the file's end; twice the largest growth
@@ -133,8 +155,9 @@ std::string output_damage(const io::Hdf5File& f, long rows, long snapshots, bool
   return "";
 }
 
-OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snapshots) {
+OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snapshots, bool compression) {
   OutputWriter w(io::Hdf5File::open_readwrite(path));
+  w.compression_ = compression ? io::Compression::deflate : io::Compression::none;
   if (const std::string damage = output_damage(w.file_, rows, snapshots, false); !damage.empty())
     throw IoError("output '" + path + "' cannot be continued from its checkpoint (" + std::to_string(rows) + " rows, " +
                   std::to_string(snapshots) + " snapshots): " + damage);
@@ -193,6 +216,7 @@ void OutputWriter::append(const Measurement& m) {
   append_scalar("sigma_n2", m.principal_sigma_n.minor);
   append_scalar("beta_sigma_n", m.principal_sigma_n.beta_degrees);
   append_thermal(m.thermal);
+  if (!timeseries_described_) describe_timeseries();
   flush();
 }
 
@@ -238,14 +262,15 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
     ids.push_back(p.id[k]);
     diameters.push_back(p.diameter[k]);
   }
-  file_.write_dataset(g + "/ids", ids, {n});
-  file_.write_dataset(g + "/positions", flatten(p.position, order), {n, 3});
-  file_.write_dataset(g + "/velocities", flatten(p.velocity, order), {n, 3});
-  file_.write_dataset(g + "/angular_velocities", flatten(p.angular_velocity, order), {n, 3});
-  file_.write_dataset(g + "/diameters", diameters, {n});
-  file_.write_dataset(g + "/sigma", row_major(m.sigma), {3, 3});
-  file_.write_dataset(g + "/sigma_kin", row_major(m.sigma_kin), {3, 3});
-  file_.write_dataset(g + "/k_sum", row_major(m.k_sum), {3, 3});
+  constexpr io::SchemaPlace snap = io::SchemaPlace::snapshot, contacts = io::SchemaPlace::snapshot_contacts;
+  write_snapshot_dataset(g + "/ids", ids, {n}, snap);
+  write_snapshot_dataset(g + "/positions", flatten(p.position, order), {n, 3}, snap);
+  write_snapshot_dataset(g + "/velocities", flatten(p.velocity, order), {n, 3}, snap);
+  write_snapshot_dataset(g + "/angular_velocities", flatten(p.angular_velocity, order), {n, 3}, snap);
+  write_snapshot_dataset(g + "/diameters", diameters, {n}, snap);
+  write_snapshot_dataset(g + "/sigma", row_major(m.sigma), {3, 3}, snap);
+  write_snapshot_dataset(g + "/sigma_kin", row_major(m.sigma_kin), {3, 3}, snap);
+  write_snapshot_dataset(g + "/k_sum", row_major(m.k_sum), {3, 3}, snap);
   if (thermal != nullptr && thermal->fields() > 0) {
     // T_i = G_f . x_i + theta_i, one column per imposed gradient.
     const std::size_t fields = thermal->fields();
@@ -253,10 +278,10 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
     temperature.reserve(p.size() * fields);
     for (std::size_t i : order)
       for (std::size_t f = 0; f < fields; ++f) temperature.push_back(thermal->temperature(f, i, p.position[i]));
-    file_.write_dataset(g + "/temperature", temperature, {n, static_cast<std::uint64_t>(fields)});
+    write_snapshot_dataset(g + "/temperature", temperature, {n, static_cast<std::uint64_t>(fields)}, snap);
     if (m.thermal.tensor) {
-      file_.write_dataset(g + "/k_direct", row_major(m.thermal.k_direct), {3, 3});
-      file_.write_dataset(g + "/k_direct_cond", row_major(m.thermal.k_direct_cond), {3, 3});
+      write_snapshot_dataset(g + "/k_direct", row_major(m.thermal.k_direct), {3, 3}, snap);
+      write_snapshot_dataset(g + "/k_direct_cond", row_major(m.thermal.k_direct_cond), {3, 3}, snap);
     }
   }
   // A contact whose rows come in the other order is seen from the other
@@ -285,23 +310,51 @@ void OutputWriter::write_snapshot(const Measurement& m, const Particles& p, cons
     radius.push_back(c.contact_radius[k]);
   }
   const auto m_rows = static_cast<std::uint64_t>(mc);
-  file_.write_dataset(g + "/contacts/pairs", pairs, {m_rows, 2});
-  file_.write_dataset(g + "/contacts/branch", branch, {m_rows, 3});
-  file_.write_dataset(g + "/contacts/contact_radius", radius, {m_rows});
-  file_.write_dataset(g + "/contacts/normal_force", normal_force, {m_rows, 3});
-  file_.write_dataset(g + "/contacts/tangential_force", tangential_force, {m_rows, 3});
+  write_snapshot_dataset(g + "/contacts/pairs", pairs, {m_rows, 2}, contacts);
+  write_snapshot_dataset(g + "/contacts/branch", branch, {m_rows, 3}, contacts);
+  write_snapshot_dataset(g + "/contacts/contact_radius", radius, {m_rows}, contacts);
+  write_snapshot_dataset(g + "/contacts/normal_force", normal_force, {m_rows, 3}, contacts);
+  write_snapshot_dataset(g + "/contacts/tangential_force", tangential_force, {m_rows, 3}, contacts);
+  if (thermal != nullptr && thermal->fields() > 0) write_contact_heat(g, c, by_rows, sign, *thermal);
   file_.set_attribute(g, "time", m.time);
   file_.set_attribute(g, "strain", m.strain);
   file_.set_attribute(g, "Lx", m.lengths.x());
   file_.set_attribute(g, "Ly", m.lengths.y());
   file_.set_attribute(g, "Lz", m.lengths.z());
   file_.set_attribute(g, "shear_offset", m.shear_offset);
-  io::write_contact_segments(file_, g);
+  io::write_contact_segments(file_, g, compression_);
   ++snapshots_;
   flush();
   // After the flush: the XDMF names only snapshots that are on disk.
   xdmf_.add_snapshot(file_, g);
   xdmf_.write();
+}
+
+// H per contact, and per field the heat flow from the grain of the pair's
+// first row to the second: H (T_i - T_j) with j at its nearest image, the
+// phi_c of q_cond (measure/heat_flux.cpp). A contact recorded from the other
+// grain (sign -1) flows the other way.
+void OutputWriter::write_contact_heat(const std::string& group, const ContactRecorder& c,
+                                      const std::vector<std::size_t>& by_rows, const std::vector<double>& sign,
+                                      const ThermalState& thermal) {
+  const std::size_t fields = thermal.fields();
+  std::vector<double> conductance, heat_flow;
+  conductance.reserve(by_rows.size());
+  heat_flow.reserve(by_rows.size() * fields);
+  for (std::size_t k : by_rows) {
+    conductance.push_back(c.conductance[k]);
+    const auto i = static_cast<std::size_t>(c.first[k]), j = static_cast<std::size_t>(c.second[k]);
+    for (std::size_t f = 0; f < fields; ++f) {
+      const Real* theta = thermal.field(f);
+      // i -> j: minus the heat into i.
+      const Real phi = -contact::heat_flow(c.conductance[k], thermal.gradient[f], c.branch[k], theta[j], theta[i]);
+      heat_flow.push_back(sign[k] * phi);
+    }
+  }
+  const auto m = static_cast<std::uint64_t>(by_rows.size());
+  write_snapshot_dataset(group + "/contacts/conductance", conductance, {m}, io::SchemaPlace::snapshot_contacts);
+  write_snapshot_dataset(group + "/contacts/heat_flow", heat_flow, {m, static_cast<std::uint64_t>(fields)},
+                         io::SchemaPlace::snapshot_contacts);
 }
 
 }  // namespace granheat

@@ -9,6 +9,7 @@
 
 #include "granheat/core/error.hpp"
 #include "granheat/io/file_lock.hpp"
+#include "granheat/io/output_schema.hpp"
 
 namespace granheat::io {
 
@@ -110,16 +111,19 @@ std::vector<double> contact_segment_ends(std::span<const double> positions, std:
   return ends;
 }
 
-void write_contact_segments(Hdf5File& file, const std::string& group) {
+void write_contact_segments(Hdf5File& file, const std::string& group, Compression compression) {
   std::vector<std::uint64_t> pair_shape;
   const std::vector<double> positions = file.read_double(group + "/positions");
   const std::vector<std::int64_t> pairs = file.read_int(group + "/contacts/pairs", &pair_shape);
   const std::vector<double> branch = file.read_double(group + "/contacts/branch");
   const std::uint64_t m = pairs.size() / 2;
-  file.write_dataset(group + "/contact_segments", contact_segment_ends(positions, pairs, branch), {2 * m, 3});
+  file.write_dataset(group + "/contact_segments", contact_segment_ends(positions, pairs, branch), {2 * m, 3},
+                     Checksum::none, compression);
+  describe_dataset(file, group + "/contact_segments", SchemaPlace::snapshot);
   std::vector<std::int64_t> nodes(2 * m);
   for (std::size_t k = 0; k < nodes.size(); ++k) nodes[k] = static_cast<std::int64_t>(k);
-  file.write_dataset(group + "/contact_segment_nodes", nodes, {m, 2});
+  file.write_dataset(group + "/contact_segment_nodes", nodes, {m, 2}, Checksum::none, compression);
+  describe_dataset(file, group + "/contact_segment_nodes", SchemaPlace::snapshot);
 }
 
 XdmfWriter::XdmfWriter(const std::string& h5_path)
@@ -193,6 +197,16 @@ void XdmfWriter::add_snapshot(const Hdf5File& file, const std::string& group) {
                    hdf_item(h5, group + "/contacts/tangential_force", dims({m, 3}), false));
     c += attribute("contact_radius", "Scalar", "Cell",
                    hdf_item(h5, group + "/contacts/contact_radius", dims({m}), false));
+    if (file.exists(group + "/contacts/conductance"))
+      c += attribute("conductance", "Scalar", "Cell", hdf_item(h5, group + "/contacts/conductance", dims({m}), false));
+    if (file.exists(group + "/contacts/heat_flow")) {
+      std::vector<std::uint64_t> shape;
+      (void)file.read_double(group + "/contacts/heat_flow", &shape);
+      const std::uint64_t fields = shape.size() == 2 ? shape[1] : 1;
+      // As the temperature: a scalar, or the three fields as one vector.
+      c += attribute("heat_flow", fields == 3 ? "Vector" : "Scalar", "Cell",
+                     hdf_item(h5, group + "/contacts/heat_flow", dims({m, fields}), false));
+    }
   }
   contacts_ += c + "    </Grid>\n";
 

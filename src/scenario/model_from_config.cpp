@@ -45,6 +45,7 @@ OutputHeader output_header(const Config& config, const DerivedParameters& d) {
   h.thermal_integrator = config.thermal.integrator;
   h.thermal_time_scale = config.thermal.time_scale;
   h.thermal_tensor = config.thermal.measure_tensor;
+  h.compression = config.output.compression;
   return h;
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// OutputWriter: the HDF5 output schema (README "Output schema"). Written
+// OutputWriter: the HDF5 output schema (docs/output.md). Written
 // incrementally and flushed after every row and snapshot, so a killed run
 // leaves a file readable up to its last flush.
 //
@@ -11,12 +11,17 @@
 //                     written, checked by output_damage)
 //   /timeseries/NAME  one extendable dataset per quantity (T, T x 3, T x 3 x 3)
 //   /snapshots/NNNNNN grains, tensors and contacts at one instant
+// Every dataset carries a description and its units, root attributes theirs
+// under /attribute_info (io/output_schema.hpp; docs/output.md).
 // Beside OUT.h5, OUT.xdmf (io/xdmf_writer.hpp) is rewritten after every
 // snapshot, for ParaView.
 // Tensors are stored row-major: element [a][b] is T_ab.
+#include <span>
 #include <string>
+#include <vector>
 
 #include "granheat/io/hdf5_file.hpp"
+#include "granheat/io/output_schema.hpp"
 #include "granheat/io/xdmf_writer.hpp"
 #include "granheat/measure/contact_sums.hpp"
 #include "granheat/measure/measurement.hpp"
@@ -37,6 +42,7 @@ struct OutputHeader {
   std::string thermal_integrator;
   double thermal_time_scale = 1.0;
   bool thermal_tensor = false;  // three fields (thermal_fields 3)
+  bool compression = false;     // snapshot datasets with shuffle + deflate (output.compression)
 };
 
 class OutputWriter {
@@ -44,8 +50,9 @@ class OutputWriter {
   OutputWriter(const std::string& path, const OutputHeader& header);
   // Reopens an existing output to continue it after a checkpoint: time
   // series are cut back to `rows` and snapshots from number `snapshots` on
-  // are removed (they were written after the checkpoint).
-  static OutputWriter reopen(const std::string& path, long rows, long snapshots);
+  // are removed (they were written after the checkpoint). Later snapshots
+  // are compressed if `compression`.
+  static OutputWriter reopen(const std::string& path, long rows, long snapshots, bool compression = false);
 
   void append(const Measurement& m);
   // thermal: adds the per-grain temperatures (and k_direct in tensor mode).
@@ -68,10 +75,22 @@ class OutputWriter {
   void append_scalar(const std::string& name, double v);
   void append_tensor(const std::string& name, const Mat3& t);
   void append_thermal(const ThermalMeasurement& t);
+  // Description and units on the time series, once they exist.
+  void describe_timeseries();
+  // A snapshot dataset, compressed if asked for, with its description.
+  void write_snapshot_dataset(const std::string& path, std::span<const double> data,
+                              const std::vector<std::uint64_t>& shape, io::SchemaPlace place);
+  void write_snapshot_dataset(const std::string& path, std::span<const std::int64_t> data,
+                              const std::vector<std::uint64_t>& shape, io::SchemaPlace place);
+  // The per-contact conductance and heat flow of a thermal snapshot.
+  void write_contact_heat(const std::string& group, const ContactRecorder& c, const std::vector<std::size_t>& by_rows,
+                          const std::vector<double>& sign, const ThermalState& thermal);
   explicit OutputWriter(io::Hdf5File file) : file_(std::move(file)) {}
   io::Hdf5File file_;
   io::XdmfWriter xdmf_;
   long snapshots_ = 0;
+  io::Compression compression_ = io::Compression::none;
+  bool timeseries_described_ = false;
   std::uint64_t last_size_ = 0, largest_growth_ = 0;  // of the file between flushes
 };
 

@@ -8,7 +8,9 @@
 //   contacts  Polyline of 2 nodes per contact at /snapshots/N/contact_segments
 //             (the two grain centres, the second as the nearest Lees-Edwards
 //             image, so a contact across the boundary is drawn short); cell
-//             data normal_force, tangential_force, contact_radius
+//             data normal_force, tangential_force, contact_radius, and with
+//             the thermal model conductance and heat_flow (a scalar, or a
+//             vector of the three fields in tensor mode)
 //   cell      the periodic box as one Hexahedron; cell data its
 //             shear_offset and the snapshot's tensors (sigma, sigma_kin,
 //             k_sum, k_direct, k_direct_cond)
@@ -34,8 +36,8 @@ std::vector<double> contact_segment_ends(std::span<const double> positions, std:
                                          std::span<const double> branch);
 // Writes contact_segments (2M x 3) and contact_segment_nodes (M x 2: 2k,
 // 2k + 1, the Polyline connectivity) into snapshot group `group` from its
-// positions, contacts/pairs and contacts/branch.
-void write_contact_segments(Hdf5File& file, const std::string& group);
+// positions, contacts/pairs and contacts/branch, with their descriptions.
+void write_contact_segments(Hdf5File& file, const std::string& group, Compression compression = Compression::none);
 
 class XdmfWriter {
  public:

@@ -66,11 +66,12 @@ struct OverlapWatch {
   }
 };
 
-// Per-contact data for snapshots (the HDF5 contract: pairs, branch, a, forces).
+// Per-contact data for snapshots (the HDF5 contract: pairs, branch, a,
+// forces, conductance).
 struct ContactRecorder {
   std::vector<Index> first, second;
   std::vector<Vec3> branch, normal_force, tangential_force;
-  std::vector<Real> contact_radius;
+  std::vector<Real> contact_radius, conductance;
   void operator()(const ContactRecord& c) {
     first.push_back(c.i);
     second.push_back(c.j);
@@ -78,6 +79,7 @@ struct ContactRecorder {
     normal_force.push_back(c.normal_force);
     tangential_force.push_back(c.tangential_force);
     contact_radius.push_back(c.contact_radius);
+    conductance.push_back(c.conductance);
   }
   void append(const ContactRecorder& later) {
     auto add = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
@@ -87,6 +89,7 @@ struct ContactRecorder {
     add(normal_force, later.normal_force);
     add(tangential_force, later.tangential_force);
     add(contact_radius, later.contact_radius);
+    add(conductance, later.conductance);
   }
   void clear() {
     first.clear();
@@ -95,6 +98,7 @@ struct ContactRecorder {
     normal_force.clear();
     tangential_force.clear();
     contact_radius.clear();
+    conductance.clear();
   }
 };
 
