@@ -212,6 +212,18 @@ class Run:
                 out[name] = steady_statistics(col[keep[keep < col.shape[0]]])
         return out
 
+    def about(self, name):
+        """(description, units) of a root attribute ('kappa') or a dataset
+        ('timeseries/k_sum', 'snapshots/000000/contacts/heat_flow') as the
+        file stores them (docs/output.md); KeyError if it has none."""
+        if name in self.file.attrs:
+            obj = self.file.get(f"attribute_info/{name}")
+        else:
+            obj = self.file.get(name)
+        if obj is None or "units" not in obj.attrs or "description" not in obj.attrs:
+            raise KeyError(f"'{self.path}' describes no '{name}' (outputs of schema_version >= 1 do)")
+        return _text(obj.attrs["description"]), _text(obj.attrs["units"])
+
     def close(self):
         self.file.close()
 

@@ -43,6 +43,18 @@ class TestOpen(unittest.TestCase):
                 ts.column("k_direct_yw")
             self.assertEqual(run.status, "complete")
 
+    def test_datasets_and_root_attributes_name_their_units(self):
+        with granheat.open(self.runs[0]) as run:
+            self.assertEqual(run.about("kappa")[1], "dimensionless")
+            self.assertEqual(run.about("timeseries/k_sum")[1], "conductivity (energy / (time length temperature))")
+            name = run.snapshots.names[-1]
+            description, units = run.about(f"snapshots/{name}/contacts/heat_flow")
+            self.assertIn("heat flow", description)
+            self.assertEqual(units, "energy / time")
+            self.assertEqual(run.attrs["schema_version"], 1)
+            with self.assertRaises(KeyError):
+                run.about("timeseries")
+
     def test_config_is_the_resolved_config(self):
         for path, mu in zip(self.runs, FRICTIONS):
             with granheat.open(path) as run:
