@@ -30,8 +30,8 @@ constexpr int kMaxObjects = 64;
 
 // Attribute names written by io/output_writer.cpp and app/run.cpp, plus the
 // ones the seed generator uses.
-const char* const kAttributes[] = {"granheat_version", "config", "kappa",        "normal_stress", "time",
-                                   "strain",           "Lx",     "shear_offset", "count",         "name"};
+const char* const kAttributes[] = {"granheat_version", "config", "kappa", "normal_stress", "time", "strain", "Lx",
+                                   "shear_offset",     "count",  "name",  "description",   "units"};
 
 std::string temp_path() {
   const char* dir = std::getenv("TMPDIR");
@@ -40,6 +40,10 @@ std::string temp_path() {
 }
 
 void read_attributes(const Hdf5File& f, const std::string& object) {
+  try {
+    (void)f.list_attributes(object);
+  } catch (const granheat::Error&) {
+  }
   for (const char* name : kAttributes) {
     try {
       (void)f.read_attribute_double(object, name);
@@ -81,6 +85,10 @@ void walk(const Hdf5File& f, const std::string& group, int depth, int& budget) {
     }
     try {
       (void)f.read_int(path, &shape);
+    } catch (const granheat::Error&) {
+    }
+    try {
+      (void)f.is_compressed(path);
     } catch (const granheat::Error&) {
     }
     if (depth < kMaxDepth) walk(f, path, depth + 1, budget);
