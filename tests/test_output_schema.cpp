@@ -117,12 +117,13 @@ TEST(OutputSchema, DocsNameEveryEntryOfTheTable) {
   const std::string docs = read_text(std::string(GRANHEAT_SOURCE_DIR) + "/docs/output.md");
   ASSERT_FALSE(docs.empty());
   for (const io::SchemaEntry& e : io::output_schema()) {
-    std::string quoted = "`";
-    quoted.append(e.name).append("`");
-    EXPECT_NE(docs.find(quoted), std::string::npos) << "docs/output.md does not name " << quoted;
-    EXPECT_NE(docs.find(std::string(e.units)), std::string::npos) << "docs/output.md lacks the units of " << quoted;
+    // A table row of docs/output.md: | `name` | shape | units | meaning |
+    std::string row = "| `";
+    row.append(e.name).append("` | ").append(e.shape.empty() ? "scalar" : e.shape).append(" | ").append(e.units);
+    row += " | ";
+    EXPECT_NE(docs.find(row), std::string::npos) << "docs/output.md has no row starting " << row;
   }
-  EXPECT_NE(docs.find(std::to_string(io::kOutputSchemaVersion)), std::string::npos);
+  EXPECT_NE(docs.find("now " + std::to_string(io::kOutputSchemaVersion) + "."), std::string::npos);
 }
 
 TEST(OutputSchema, TableHasNoDuplicatesAndNoEmptyFields) {
