@@ -215,12 +215,13 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
   }
   for (const std::string& key : config_keys()) {
     const std::string name = key.substr(key.find('.') + 1);
-    // (data_file and max_overlap are written only for a run from a data file)
-    const bool unset_optional =
-        name == "normal_stress" || name == "shear_rate" || name == "data_file" || name == "max_overlap";
+    // (data_file and max_overlap are written only for a run from a data
+    // file, flush_every_seconds only when it is not its default)
+    const bool unset_optional = name == "normal_stress" || name == "shear_rate" || name == "data_file" ||
+                                name == "max_overlap" || name == "flush_every_seconds";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 66u);
+  EXPECT_EQ(config_keys().size(), 67u);
 }
 
 TEST(ConfigRoundTrip, ExactDoublesAndEscapedStrings) {

@@ -199,6 +199,8 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   const long total_steps = schedule.total_steps;
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::string checkpoint = checkpoint_path_for(output_path);
+  // Rows are written in blocks; every checkpoint, snapshot and the end flush them.
+  out.set_flush_every_seconds(config.output.flush_every_seconds);
 
   RunSummary summary;
   const long first_step = progress.shear_step + 1;

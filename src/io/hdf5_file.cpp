@@ -739,11 +739,18 @@ std::vector<RawExtent> Hdf5File::raw_extents(const std::string& path) const {
 
 void Hdf5File::append_row(const std::string& path, std::span<const double> row,
                           const std::vector<std::uint64_t>& row_shape) {
+  append_rows(path, row, 1, row_shape);
+}
+
+void Hdf5File::append_rows(const std::string& path, std::span<const double> data, std::uint64_t rows,
+                           const std::vector<std::uint64_t>& row_shape) {
   const std::string where = "dataset " + in_file(path, path_);
   const std::vector<hsize_t> row_dims = to_hsize(row_shape);
-  if (product(row_shape) != row.size())
-    throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) + " does not hold " +
-                  std::to_string(row.size()) + " values");
+  const std::uint64_t row_size = product(row_shape);
+  if (row_size * rows != data.size())
+    throw IoError("cannot append to " + where + ": " + std::to_string(rows) + " rows of shape " +
+                  shape_string(row_dims) + " do not hold " + std::to_string(data.size()) + " values");
+  if (rows == 0) return;
   // Chunk extents must be positive, so a row with a zero extent cannot be stored.
   if (std::find(row_dims.begin(), row_dims.end(), hsize_t{0}) != row_dims.end())
     throw IoError("cannot append to " + where + ": row shape " + shape_string(row_dims) + " has a zero extent");
@@ -756,7 +763,7 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
     std::vector<hsize_t> maxdims = dims;
     maxdims[0] = H5S_UNLIMITED;
     std::vector<hsize_t> chunk = dims;
-    chunk[0] = std::max<hsize_t>(1, kTargetChunkBytes / (sizeof(double) * row.size()));
+    chunk[0] = std::max<hsize_t>(1, kTargetChunkBytes / (sizeof(double) * row_size));
     Handle space = make_space(dims, maxdims.data());
     Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
     if (!dcpl.valid() || H5Pset_chunk(dcpl.get(), static_cast<int>(rank), chunk.data()) < 0)
@@ -781,19 +788,19 @@ void Hdf5File::append_row(const std::string& path, std::span<const double> row,
     dims[0] = stored[0];
   }
 
-  // Grow by one row, then write the new last row as a hyperslab.
+  // Grow by `rows`, then write the new last rows as one hyperslab.
   std::vector<hsize_t> start(rank, 0);
   start[0] = dims[0];
-  ++dims[0];
+  dims[0] += rows;
   if (H5Dset_extent(dset.get(), dims.data()) < 0) fail("cannot extend " + where);
   Handle file_space(H5Dget_space(dset.get()), H5Sclose);
   std::vector<hsize_t> count = dims;
-  count[0] = 1;
+  count[0] = rows;
   if (!file_space.valid() ||
       H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0)
-    fail("cannot select the new row of " + where);
-  Handle mem_space = make_space({static_cast<hsize_t>(row.size())});
-  if (H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT, row.data()) < 0)
+    fail("cannot select the new rows of " + where);
+  Handle mem_space = make_space({static_cast<hsize_t>(data.size())});
+  if (H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT, data.data()) < 0)
     fail("cannot append to " + where);
 }
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <numeric>
 
 #include "granheat/core/error.hpp"
@@ -60,11 +61,36 @@ OutputWriter::OutputWriter(const std::string& path, const OutputHeader& h)
 constexpr std::uint64_t kMinReserveBytes = std::uint64_t{256} * 1024;
 
 void OutputWriter::flush() {
+  write_pending_rows();
   file_.flush();
+  last_flush_ = std::chrono::steady_clock::now();
   const std::uint64_t size = file_.size_bytes();
   largest_growth_ = std::max(largest_growth_, size - std::min(size, last_size_));
   last_size_ = size;
   file_.reserve_space(std::max(kMinReserveBytes, 2 * largest_growth_));
+}
+
+void OutputWriter::close() {
+  std::exception_ptr unwritten;
+  try {
+    write_pending_rows();
+  } catch (const IoError&) {
+    unwritten = std::current_exception();
+  }
+  file_.close();
+  if (unwritten) std::rethrow_exception(unwritten);
+}
+
+// One block per series; a series is emptied once its block is written, so
+// that a failed write retried (close after a full disk) writes no row twice.
+void OutputWriter::write_pending_rows() {
+  for (PendingSeries& series : pending_) {
+    if (series.rows == 0) continue;
+    file_.append_rows("/timeseries/" + series.name, series.values, series.rows, series.row_shape);
+    series.values.clear();
+    series.rows = 0;
+  }
+  pending_rows_ = 0;
 }
 
 namespace {
@@ -153,15 +179,35 @@ OutputWriter OutputWriter::reopen(const std::string& path, long rows, long snaps
   return w;
 }
 
+// The series of a row come in the same order every row: the one after the
+// last is looked at first.
+void OutputWriter::append_series(const char* name, std::span<const double> row,
+                                 const std::vector<std::uint64_t>& row_shape) {
+  std::size_t k = next_series_;
+  if (k >= pending_.size() || pending_[k].name != name) {
+    k = 0;
+    while (k < pending_.size() && pending_[k].name != name) ++k;
+    if (k == pending_.size()) pending_.push_back({name, row_shape, {}, 0});
+  }
+  PendingSeries& series = pending_[k];
+  if (series.row_shape != row_shape)
+    throw IoError(std::string("cannot append to /timeseries/") + name + " in '" + file_.path() +
+                  "': its rows changed shape");
+  series.values.insert(series.values.end(), row.begin(), row.end());
+  ++series.rows;
+  next_series_ = k + 1;
+}
+
 void OutputWriter::append_scalar(const std::string& name, double v) {
-  file_.append_row("/timeseries/" + name, std::span<const double>(&v, 1), {});
+  append_series(name.c_str(), std::span<const double>(&v, 1), {});
 }
 void OutputWriter::append_tensor(const std::string& name, const Mat3& t) {
   const auto a = row_major(t);
-  file_.append_row("/timeseries/" + name, a, {3, 3});
+  append_series(name.c_str(), a, {3, 3});
 }
 
 void OutputWriter::append(const Measurement& m) {
+  next_series_ = 0;
   append_scalar("time", m.time);
   append_scalar("strain", m.strain);
   append_scalar("Lx", m.lengths.x());
@@ -193,7 +239,9 @@ void OutputWriter::append(const Measurement& m) {
   append_scalar("sigma_n2", m.principal_sigma_n.minor);
   append_scalar("beta_sigma_n", m.principal_sigma_n.beta_degrees);
   append_thermal(m.thermal);
-  flush();
+  ++pending_rows_;
+  const std::chrono::duration<double> since_flush = std::chrono::steady_clock::now() - last_flush_;
+  if (flush_every_seconds_ <= 0 || since_flush.count() >= flush_every_seconds_) flush();
 }
 
 void OutputWriter::append_thermal(const ThermalMeasurement& t) {
@@ -204,13 +252,13 @@ void OutputWriter::append_thermal(const ThermalMeasurement& t) {
     cond.insert(cond.end(), {t.q_cond[k].x(), t.q_cond[k].y(), t.q_cond[k].z()});
     adv.insert(adv.end(), {t.q_adv[k].x(), t.q_adv[k].y(), t.q_adv[k].z()});
   }
-  file_.append_row("/timeseries/q_cond", cond, {f, 3});
-  file_.append_row("/timeseries/q_adv", adv, {f, 3});
-  file_.append_row("/timeseries/k_along_gradient", t.k_along_gradient, {f});
-  file_.append_row("/timeseries/k_cond_along_gradient", t.k_cond_along_gradient, {f});
-  file_.append_row("/timeseries/mean_temperature", t.mean_temperature, {f});
+  append_series("q_cond", cond, {f, 3});
+  append_series("q_adv", adv, {f, 3});
+  append_series("k_along_gradient", t.k_along_gradient, {f});
+  append_series("k_cond_along_gradient", t.k_cond_along_gradient, {f});
+  append_series("mean_temperature", t.mean_temperature, {f});
   if (!t.profile.empty())
-    file_.append_row("/timeseries/temperature_profile", t.profile, {static_cast<std::uint64_t>(t.profile.size())});
+    append_series("temperature_profile", t.profile, {static_cast<std::uint64_t>(t.profile.size())});
   if (!t.tensor) return;
   append_tensor("k_direct", t.k_direct);
   append_tensor("k_direct_cond", t.k_direct_cond);

@@ -329,6 +329,18 @@ Field with_data_file(Field f) {
   return f;
 }
 
+// A key written back only when it is not its default, so that the resolved
+// config (and config_hash) of a run that leaves it alone reads as before.
+Field unless_default(Field f) {
+  auto write = std::move(f.write);
+  f.write = [write, default_text = write(Config{})](const Config& c) -> std::optional<std::string> {
+    std::optional<std::string> text = write(c);
+    if (text == default_text) return std::nullopt;
+    return text;
+  };
+  return f;
+}
+
 std::optional<std::string> any_string(const std::string&) { return std::nullopt; }
 
 // Section name, key name and member accessor from one spelling, so that they
@@ -411,6 +423,7 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(output, every_strain), positive),
       real(GH_FIELD(output, snapshot_every_strain), non_negative),
       real(GH_FIELD(output, progress_every_seconds), non_negative),
+      unless_default(real(GH_FIELD(output, flush_every_seconds), non_negative)),
       real(GH_FIELD(output, checkpoint_every_strain), non_negative),
       real(GH_FIELD(output, every_time), non_negative),
       real(GH_FIELD(output, snapshot_every_time), non_negative),

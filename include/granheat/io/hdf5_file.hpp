@@ -92,6 +92,10 @@ class Hdf5File {
   // first call creates it (chunked, unlimited dim 0); later calls must pass
   // the same row_shape. row_shape {} gives shape (T); {3} gives (T, 3).
   void append_row(const std::string& path, std::span<const double> row, const std::vector<std::uint64_t>& row_shape);
+  // `rows` rows at once (data holds them one after the other): one extend
+  // and one write, the same dataset as `rows` calls of append_row.
+  void append_rows(const std::string& path, std::span<const double> data, std::uint64_t rows,
+                   const std::vector<std::uint64_t>& row_shape);
 
   // Read a whole dataset (converted to the native type); the stored type
   // class must be float / integer respectively. `shape` receives the extents.

@@ -1,7 +1,9 @@
 #pragma once
 // OutputWriter: the HDF5 output schema (README "Output schema"). Written
-// incrementally and flushed after every row and snapshot, so a killed run
-// leaves a file readable up to its last flush.
+// incrementally: time-series rows are kept in memory and written in blocks
+// at each flush, which comes at most every flush_every_seconds after a row
+// and always at a snapshot, an explicit flush() and close(), so a killed
+// run leaves a file readable up to its last flush.
 //
 //   /                 attrs granheat_version, config (resolved TOML),
 //                     config_hash (scenario/config_hash.hpp), the derived
@@ -14,7 +16,9 @@
 // Beside OUT.h5, OUT.xdmf (io/xdmf_writer.hpp) is rewritten after every
 // snapshot, for ParaView.
 // Tensors are stored row-major: element [a][b] is T_ab.
+#include <chrono>
 #include <string>
+#include <vector>
 
 #include "granheat/io/hdf5_file.hpp"
 #include "granheat/io/xdmf_writer.hpp"
@@ -47,19 +51,27 @@ class OutputWriter {
   // are removed (they were written after the checkpoint).
   static OutputWriter reopen(const std::string& path, long rows, long snapshots);
 
+  // Keeps the row in memory; writes the rows kept so far (flush()) when the
+  // last flush is flush_every_seconds old or more.
   void append(const Measurement& m);
+  // 0: every row is written and flushed at once.
+  void set_flush_every_seconds(double seconds) { flush_every_seconds_ = seconds; }
   // thermal: adds the per-grain temperatures (and k_direct in tensor mode).
   void write_snapshot(const Measurement& m, const Particles& p, const ContactRecorder& contacts,
                       const ThermalState* thermal = nullptr);
   void set_attribute(const std::string& name, double value) { file_.set_attribute("/", name, value); }
   void set_attribute(const std::string& name, std::int64_t value) { file_.set_attribute("/", name, value); }
   void set_attribute(const std::string& name, const std::string& value) { file_.set_attribute("/", name, value); }
-  // Writes everything to disk, then reserves room for the next row or
-  // snapshot and a last status (io::Hdf5File::reserve_space): a full disk is
-  // an IoError here, while the file is consistent, not a torn file later.
+  // Writes the rows kept in memory and everything else to disk, then
+  // reserves room for the next block of rows or snapshot and a last status
+  // (io::Hdf5File::reserve_space): a full disk is an IoError here, while the
+  // file is consistent, not a torn file later.
   void flush();
-  // Flushes and closes (IoError if that fails).
-  void close() { file_.close(); }
+  // Writes the rows kept in memory, flushes and closes (IoError if that
+  // fails; the file is closed all the same).
+  void close();
+  // Rows appended but not yet written to the file.
+  [[nodiscard]] long pending_rows() const { return pending_rows_; }
   [[nodiscard]] long snapshots() const { return snapshots_; }
   [[nodiscard]] io::Hdf5File& file() { return file_; }
   [[nodiscard]] const io::XdmfWriter& xdmf() const { return xdmf_; }
@@ -68,11 +80,26 @@ class OutputWriter {
   void append_scalar(const std::string& name, double v);
   void append_tensor(const std::string& name, const Mat3& t);
   void append_thermal(const ThermalMeasurement& t);
+  void append_series(const char* name, std::span<const double> row, const std::vector<std::uint64_t>& row_shape);
+  void write_pending_rows();
   explicit OutputWriter(io::Hdf5File file) : file_(std::move(file)) {}
   io::Hdf5File file_;
   io::XdmfWriter xdmf_;
   long snapshots_ = 0;
   std::uint64_t last_size_ = 0, largest_growth_ = 0;  // of the file between flushes
+
+  // One time series' rows since the last flush, in the order of append.
+  struct PendingSeries {
+    std::string name;  // under /timeseries
+    std::vector<std::uint64_t> row_shape;
+    std::vector<double> values;  // the rows one after the other
+    std::uint64_t rows = 0;
+  };
+  std::vector<PendingSeries> pending_;  // in the order of their first append
+  std::size_t next_series_ = 0;         // where append_series looks first
+  long pending_rows_ = 0;
+  double flush_every_seconds_ = 0;
+  std::chrono::steady_clock::time_point last_flush_ = std::chrono::steady_clock::now();
 };
 
 // What is wrong with the rows and snapshots of an open output, or "" if

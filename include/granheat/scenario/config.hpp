@@ -112,6 +112,7 @@ struct OutputConfig {
   double every_strain = 0.02;            // timeseries interval
   double snapshot_every_strain = 0.1;    // snapshot interval (0: none)
   double progress_every_seconds = 2.0;   // progress line interval on a terminal
+  double flush_every_seconds = 2.0;      // time-series rows written to disk at least this often (0: every row)
   double checkpoint_every_strain = 1.0;  // checkpoint interval (0: only on a clean stop)
   double every_time = 0.0;               // static runs: timeseries interval (0: duration / 100)
   double snapshot_every_time = 0.0;      // static runs: snapshot interval (0: none)
