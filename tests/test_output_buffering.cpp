@@ -65,7 +65,9 @@ void expect_same_series(const io::Hdf5File& a, const io::Hdf5File& b) {
                               y = b.read_double("/timeseries/" + name, &sb);
     ASSERT_EQ(sa, sb) << name;
     for (std::size_t k = 0; k < x.size(); ++k) {
-      if (!(std::isnan(x[k]) && std::isnan(y[k]))) ASSERT_EQ(x[k], y[k]) << name << "[" << k << "]";
+      if (!(std::isnan(x[k]) && std::isnan(y[k]))) {
+        ASSERT_EQ(x[k], y[k]) << name << "[" << k << "]";
+      }
     }
   }
 }
