@@ -114,15 +114,46 @@ namespace {
 
 extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
 
+// Events at the steps nearest to k x interval, k = 1, 2, ...: an interval
+// that is not a whole number of steps does not drift (event k is within
+// half a step of k x interval), and one that is gives every n-th step.
+class Cadence {
+ public:
+  Cadence() = default;  // never
+  explicit Cadence(double interval_steps) : steps_(interval_steps) {}
+  [[nodiscard]] bool at(long s) const {
+    if (steps_ <= 0 || s < 1) return false;
+    const long k = std::lround(static_cast<double>(s) / steps_);
+    for (long j = std::max(1L, k - 1); j <= k + 1; ++j)
+      if (step_of(j) == s) return true;
+    return false;
+  }
+  [[nodiscard]] bool enabled() const { return steps_ > 0; }
+  [[nodiscard]] long step_of(long k) const { return std::lround(static_cast<double>(k) * steps_); }
+  // The number of events in steps 1 .. n.
+  [[nodiscard]] long count(long n) const {
+    if (steps_ <= 0) return 0;
+    long k = std::max(0L, static_cast<long>(static_cast<double>(n) / steps_));
+    while (step_of(k + 1) <= n) ++k;
+    while (k > 0 && step_of(k) > n) --k;
+    return k;
+  }
+
+ private:
+  double steps_ = 0;
+};
+
 // The run's clock in steps: a shear run counts strain, a static one
 // (loading.shear_rate = 0, loading.duration) time.
 struct RunSchedule {
   bool sheared = false;
-  long total_steps = 0, row_every = 1, snap_every = 0, checkpoint_every = 0;
+  double per_step = 0;  // strain or time
+  long total_steps = 0;
+  Cadence rows, snapshots, checkpoints;
 
   RunSchedule(const Config& config, const DerivedParameters& derived, double time_step) {
     sheared = derived.shear_rate > 0;
-    const double per_step = sheared ? derived.shear_rate * time_step : time_step;
+    per_step = sheared ? derived.shear_rate * time_step : time_step;
     const double length = sheared ? config.loading.strain : config.loading.duration;
     const OutputConfig& o = config.output;
     const double row_interval = sheared ? o.every_strain : (o.every_time > 0 ? o.every_time : length / 100);
@@ -130,14 +161,18 @@ struct RunSchedule {
     const double checkpoint_interval =
         o.checkpoint_every_strain <= 0 ? 0.0 : (sheared ? o.checkpoint_every_strain : length / 10);
     total_steps = length > 0 ? steps_for(length, per_step) : 0;
-    row_every = row_interval > 0 ? steps_for(row_interval, per_step) : total_steps + 1;
-    snap_every = snap_interval > 0 ? steps_for(snap_interval, per_step) : 0;
-    checkpoint_every = checkpoint_interval > 0 ? steps_for(checkpoint_interval, per_step) : 0;
+    rows = Cadence(row_interval / per_step);
+    snapshots = Cadence(snap_interval / per_step);
+    checkpoints = Cadence(checkpoint_interval / per_step);
   }
-  [[nodiscard]] bool row(long s) const { return s % row_every == 0 || s == total_steps; }
-  [[nodiscard]] bool snapshot(long s) const { return snap_every > 0 && (s % snap_every == 0 || s == total_steps); }
-  [[nodiscard]] bool checkpoint(long s) const {
-    return checkpoint_every > 0 && s % checkpoint_every == 0 && s < total_steps;
+  [[nodiscard]] bool row(long s) const { return rows.at(s) || s == total_steps; }
+  [[nodiscard]] bool snapshot(long s) const { return snapshots.at(s) || (s == total_steps && snapshots.enabled()); }
+  [[nodiscard]] bool checkpoint(long s) const { return checkpoints.at(s) && s < total_steps; }
+  // The mean strain or time between the rows the interval schedules (the
+  // asked interval up to half a step over the whole run); 0 if none.
+  [[nodiscard]] double mean_row_interval() const {
+    const long k = rows.count(total_steps);
+    return k > 0 ? static_cast<double>(rows.step_of(k)) * per_step / static_cast<double>(k) : 0.0;
   }
 };
 
@@ -201,6 +236,11 @@ RunSummary shear(Simulation& sim, OutputWriter& out, RunProgress progress, const
   const std::string checkpoint = checkpoint_path_for(output_path);
   // Rows are written in blocks; every checkpoint, snapshot and the end flush them.
   out.set_flush_every_seconds(config.output.flush_every_seconds);
+  const double row_interval = schedule.mean_row_interval();
+  const char* unit = schedule.sheared ? "strain" : "time";
+  out.set_attribute(std::string("row_interval_") + unit, row_interval);
+  log << format("rows every %.6g %s on average (%ld rows in %ld steps)\n", row_interval, unit,
+                schedule.rows.count(total_steps) + (schedule.rows.at(total_steps) ? 0 : 1), total_steps);
 
   RunSummary summary;
   const long first_step = progress.shear_step + 1;

@@ -762,6 +762,16 @@ void check_steps(const std::string& key, const std::string& what, double value, 
   }
 }
 
+// An output interval: at most `limit` steps, and at least one (rows,
+// snapshots and checkpoints go at the steps nearest to multiples of it).
+void check_interval(const std::string& key, double value, double per_step, const char* unit) {
+  check_steps(key, "", value, per_step, kMaxIntervalSteps, unit);
+  // A relative margin, so that an interval of exactly one step is taken.
+  if (value != 0 && value < per_step * (1 - 1e-9))
+    throw ConfigError(key, format_number(value) + " is less than one step (" + format_number(per_step) + " " + unit +
+                               " per step): give at least " + format_number(per_step));
+}
+
 // The run's length and output intervals in steps (strain or time per step).
 void check_schedule(const Config& c, const DerivedParameters& d, const KeyOrigins& keys) {
   const std::string kappa = c.loading.kappa ? "loading.kappa" : "loading.normal_stress";
@@ -773,16 +783,16 @@ void check_schedule(const Config& c, const DerivedParameters& d, const KeyOrigin
                                            "material.youngs_modulus", "material.density", "grains.diameter"});
     check_steps(run_key, run_key == "loading.strain" ? "" : "gives a strain per step that makes loading.strain = ",
                 c.loading.strain, per_step, kMaxRunSteps, "strain");
-    check_steps("output.every_strain", "", c.output.every_strain, per_step, kMaxIntervalSteps, "strain");
-    check_steps("output.snapshot_every_strain", "", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps,
-                "strain");
-    check_steps("output.checkpoint_every_strain", "", c.output.checkpoint_every_strain, per_step, kMaxIntervalSteps,
-                "strain");
+    check_interval("output.every_strain", c.output.every_strain, per_step, "strain");
+    check_interval("output.snapshot_every_strain", c.output.snapshot_every_strain, per_step, "strain");
+    check_interval("output.checkpoint_every_strain", c.output.checkpoint_every_strain, per_step, "strain");
   } else {
     const std::string run_key = keys.pick({"loading.duration", "numerics.time_step_fraction", "material.youngs_modulus",
                                            kappa, "material.density", "grains.diameter"});
     check_steps(run_key, run_key == "loading.duration" ? "" : "gives a time step that makes loading.duration = ",
                 c.loading.duration, d.time_step, kMaxRunSteps, "time");
+    check_interval("output.every_time", c.output.every_time, d.time_step, "time");
+    check_interval("output.snapshot_every_time", c.output.snapshot_every_time, d.time_step, "time");
   }
   // The preparation's step counts (preparation times are in contact times).
   const double fraction = c.numerics.time_step_fraction;
