@@ -382,8 +382,9 @@ TEST(BadInputs, MissingSectionsAndKeysTakeDefaults) {
          EXPECT_EQ(c.loading.normal_stress, 2.0);
          EXPECT_EQ(c.loading.inertial_number, 0.1);
        }},
+      // (output intervals of at least one step at this rate)
       {"shear_rate given: inertial_number stays unset",
-       "loading.shear_rate = 0.5\n",
+       "loading.shear_rate = 0.5\noutput.every_strain = 1\noutput.snapshot_every_strain = 1\n",
        {},
        [](const Config& c) {
          EXPECT_FALSE(c.loading.inertial_number);

@@ -189,6 +189,8 @@ TEST(ConfigParse, TensorModeAndBoundaryValues) {
     grains.polydispersity = 0
     loading.kappa = 0.1
     loading.inertial_number = 10
+    output.every_strain = 1  # (0.02 and 0.1 are less than a step at this rate)
+    output.snapshot_every_strain = 1
   )");
   EXPECT_TRUE(c.thermal.measure_tensor);
   EXPECT_EQ(c.material.restitution, 1.0);

@@ -120,7 +120,9 @@ extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
 class Cadence {
  public:
   Cadence() = default;  // never
-  explicit Cadence(double interval_steps) : steps_(interval_steps) {}
+  // At most one event a step (a static run's checkpoints: a tenth of a
+  // duration of a few steps).
+  explicit Cadence(double interval_steps) : steps_(interval_steps > 0 ? std::max(1.0, interval_steps) : 0.0) {}
   [[nodiscard]] bool at(long s) const {
     if (steps_ <= 0 || s < 1) return false;
     const long k = std::lround(static_cast<double>(s) / steps_);

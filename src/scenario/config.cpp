@@ -762,7 +762,7 @@ void check_steps(const std::string& key, const std::string& what, double value, 
   }
 }
 
-// An output interval: at most `limit` steps, and at least one (rows,
+// An output interval: at most kMaxIntervalSteps steps, and at least one (rows,
 // snapshots and checkpoints go at the steps nearest to multiples of it).
 void check_interval(const std::string& key, double value, double per_step, const char* unit) {
   check_steps(key, "", value, per_step, kMaxIntervalSteps, unit);
