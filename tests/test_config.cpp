@@ -190,6 +190,8 @@ TEST(ConfigParse, TensorModeAndBoundaryValues) {
     grains.polydispersity = 0
     loading.kappa = 0.1
     loading.inertial_number = 10
+    output.every_strain = 1  # (0.02 and 0.1 are less than a step at this rate)
+    output.snapshot_every_strain = 1
   )");
   EXPECT_TRUE(c.thermal.measure_tensor);
   EXPECT_EQ(c.material.restitution, 1.0);
@@ -217,12 +219,14 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
   for (const std::string& key : config_keys()) {
     const std::string name = key.substr(key.find('.') + 1);
     // (data_file and max_overlap are written only for a run from a data
-    // file, compression only when set)
+    // file, compression only when set, flush_every_seconds only when it is not
+    // its default)
     const bool unset_optional = name == "normal_stress" || name == "shear_rate" || name == "data_file" ||
-                                name == "max_overlap" || name == "compression";
+                                name == "max_overlap" || name == "compression" ||
+                                name == "flush_every_seconds";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
-  EXPECT_EQ(config_keys().size(), 67u);
+  EXPECT_EQ(config_keys().size(), 68u);
 }
 
 // output.compression changes how snapshots are stored, not what a run

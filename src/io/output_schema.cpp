@@ -51,6 +51,10 @@ constexpr std::array kSchema = {
                 "wall time per grain and shear step of the last segment (at the end)"},
     SchemaEntry{P::root_attribute, "rows", "", kCount, "time-series rows written (at the end)"},
     SchemaEntry{P::root_attribute, "snapshots", "", kCount, "snapshots written (at the end)"},
+    SchemaEntry{P::root_attribute, "row_interval_strain", "", kOne,
+                "mean strain between the scheduled time-series rows (sheared runs)"},
+    SchemaEntry{P::root_attribute, "row_interval_time", "", kTime,
+                "mean time between the scheduled time-series rows (static runs)"},
 
     // Time series: T rows, one per output.every_strain (F fields, B bins).
     SchemaEntry{P::timeseries, "time", "T", kTime, "time since the start of the shear (or static) run"},

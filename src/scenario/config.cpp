@@ -329,14 +329,14 @@ Field with_data_file(Field f) {
   return f;
 }
 
-// A key written back only when it differs from its default, so that the
-// resolved config of a run that does not set it reads as before.
-template <class Get>
-Field unless_default(Field f, Get get) {
+// A key written back only when it is not its default, so that the resolved
+// config (and config_hash) of a run that leaves it alone reads as before.
+Field unless_default(Field f) {
   auto write = std::move(f.write);
-  f.write = [write, get](const Config& c) -> std::optional<std::string> {
-    if (get(c) == get(Config{})) return std::nullopt;
-    return write(c);
+  f.write = [write, default_text = write(Config{})](const Config& c) -> std::optional<std::string> {
+    std::optional<std::string> text = write(c);
+    if (text == default_text) return std::nullopt;
+    return text;
   };
   return f;
 }
@@ -423,11 +423,12 @@ const std::vector<Field>& schema() {
       real(GH_FIELD(output, every_strain), positive),
       real(GH_FIELD(output, snapshot_every_strain), non_negative),
       real(GH_FIELD(output, progress_every_seconds), non_negative),
+      unless_default(real(GH_FIELD(output, flush_every_seconds), non_negative)),
       real(GH_FIELD(output, checkpoint_every_strain), non_negative),
       real(GH_FIELD(output, every_time), non_negative),
       real(GH_FIELD(output, snapshot_every_time), non_negative),
       integer(GH_FIELD(output, profile_bins), closed(0, 100000)),
-      unless_default(boolean(GH_FIELD(output, compression)), [](const Config& c) { return c.output.compression; }),
+      unless_default(boolean(GH_FIELD(output, compression))),
   };
   return fields;
 }
@@ -750,6 +751,16 @@ void check_steps(const std::string& key, const std::string& what, double value, 
   }
 }
 
+// An output interval: at most kMaxIntervalSteps steps, and at least one (rows,
+// snapshots and checkpoints go at the steps nearest to multiples of it).
+void check_interval(const std::string& key, double value, double per_step, const char* unit) {
+  check_steps(key, "", value, per_step, kMaxIntervalSteps, unit);
+  // A relative margin, so that an interval of exactly one step is taken.
+  if (value != 0 && value < per_step * (1 - 1e-9))
+    throw ConfigError(key, format_number(value) + " is less than one step (" + format_number(per_step) + " " + unit +
+                               " per step): give at least " + format_number(per_step));
+}
+
 // The run's length and output intervals in steps (strain or time per step).
 void check_schedule(const Config& c, const DerivedParameters& d, const KeyOrigins& keys) {
   const std::string kappa = c.loading.kappa ? "loading.kappa" : "loading.normal_stress";
@@ -761,16 +772,16 @@ void check_schedule(const Config& c, const DerivedParameters& d, const KeyOrigin
                                            "material.youngs_modulus", "material.density", "grains.diameter"});
     check_steps(run_key, run_key == "loading.strain" ? "" : "gives a strain per step that makes loading.strain = ",
                 c.loading.strain, per_step, kMaxRunSteps, "strain");
-    check_steps("output.every_strain", "", c.output.every_strain, per_step, kMaxIntervalSteps, "strain");
-    check_steps("output.snapshot_every_strain", "", c.output.snapshot_every_strain, per_step, kMaxIntervalSteps,
-                "strain");
-    check_steps("output.checkpoint_every_strain", "", c.output.checkpoint_every_strain, per_step, kMaxIntervalSteps,
-                "strain");
+    check_interval("output.every_strain", c.output.every_strain, per_step, "strain");
+    check_interval("output.snapshot_every_strain", c.output.snapshot_every_strain, per_step, "strain");
+    check_interval("output.checkpoint_every_strain", c.output.checkpoint_every_strain, per_step, "strain");
   } else {
     const std::string run_key = keys.pick({"loading.duration", "numerics.time_step_fraction", "material.youngs_modulus",
                                            kappa, "material.density", "grains.diameter"});
     check_steps(run_key, run_key == "loading.duration" ? "" : "gives a time step that makes loading.duration = ",
                 c.loading.duration, d.time_step, kMaxRunSteps, "time");
+    check_interval("output.every_time", c.output.every_time, d.time_step, "time");
+    check_interval("output.snapshot_every_time", c.output.snapshot_every_time, d.time_step, "time");
   }
   // The preparation's step counts (preparation times are in contact times).
   const double fraction = c.numerics.time_step_fraction;

@@ -18,6 +18,7 @@ namespace {
 // The keys that name where and how a run writes, not what it computes.
 constexpr const char* kOutputFileKey = "output.file";
 constexpr const char* kOutputCompressionKey = "output.compression";
+constexpr const char* kOutputFlushKey = "output.flush_every_seconds";
 
 // FNV-1a, 64 bits: stable across builds and platforms (std::hash is not).
 std::uint64_t fnv1a(const std::string& text) {
@@ -55,6 +56,7 @@ std::map<std::string, std::string> resolved_values(const std::string& text) {
   flatten(toml::parse(config_to_toml(parse_config(text))), "", values);
   values.erase(kOutputFileKey);
   values.erase(kOutputCompressionKey);
+  values.erase(kOutputFlushKey);
   return values;
 }
 
@@ -64,6 +66,7 @@ std::string config_hash(const Config& config) {
   Config identity = config;
   identity.output.file.clear();
   identity.output.compression = Config{}.output.compression;
+  identity.output.flush_every_seconds = Config{}.output.flush_every_seconds;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(config_to_toml(identity))));
   return hex;
