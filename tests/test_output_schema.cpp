@@ -43,7 +43,7 @@ class OutputSchemaRun : public ::testing::Test {
                             "--set",         "grains.count=120",
                             "--set",         "loading.strain=0.2",
                             "--set",         "output.every_strain=0.02",
-                            "--set",         "output.snapshot_every_strain=0.1",
+                            "--set",         "output.snapshot_every_strain=0.05",
                             "--set",         "output.profile_bins=4",
                             "--set",         "preparation.relax_time=50",
                             "--set",         "material.conductivity=2.5",
