@@ -91,7 +91,8 @@ constexpr std::array kSchema = {
     SchemaEntry{P::timeseries, "q_cond", "T x F x 3", kHeatFlux,
                 "conductive heat flux density (1/V) sum_c phi_c r_c of each field (thermal only)"},
     SchemaEntry{P::timeseries, "q_adv", "T x F x 3", kHeatFlux,
-                "advective heat flux density (1/V) sum_i C_i theta_i v'_i of each field (thermal only)"},
+                "advective heat flux density (1/V) sum_i C_i theta'_i v'_i of each field, theta' relative to each "
+                "floating cluster's mean (docs/model.md; thermal only)"},
     SchemaEntry{P::timeseries, "k_along_gradient", "T x F", kConductivity,
                 "-q.G / |G|^2 from the total flux of each field (thermal only)"},
     SchemaEntry{P::timeseries, "k_cond_along_gradient", "T x F", kConductivity,
