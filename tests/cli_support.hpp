@@ -28,6 +28,15 @@ namespace fs = std::filesystem;
 
 inline const std::string kDefaultConfig = std::string(GRANHEAT_SOURCE_DIR) + "/configs/default.toml";
 
+// A fresh, empty directory `name` under this process's folder for `suite`
+// in the system's temporary directory (granheat_SUITE_PID/name).
+inline fs::path fresh_scratch_dir(const std::string& suite, const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("granheat_" + suite + "_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
 // Starts `args` (args[0] is the program) with stdout and stderr into `log`,
 // stdin from /dev/null, in working directory `cwd` (empty: this one);
 // `in_child` runs in the child just before the exec (limits, signals).

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "cli_support.hpp"
 #include "granheat/app/batch.hpp"
 #include "granheat/core/error.hpp"
 #include "granheat/io/hdf5_file.hpp"
@@ -23,12 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_batch_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return cli_test::fresh_scratch_dir("batch", name); }
 
 fs::path write_file(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;

@@ -19,12 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace cli_test;
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_cli_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return fresh_scratch_dir("cli", name); }
 
 // The files under `dir`, recursively (names relative to it).
 std::vector<std::string> files_under(const fs::path& dir) {

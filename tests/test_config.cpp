@@ -222,8 +222,7 @@ TEST(ConfigRoundTrip, WritesEverySectionAndKey) {
     // file, compression only when set, flush_every_seconds only when it is not
     // its default)
     const bool unset_optional = name == "normal_stress" || name == "shear_rate" || name == "data_file" ||
-                                name == "max_overlap" || name == "compression" ||
-                                name == "flush_every_seconds";
+                                name == "max_overlap" || name == "compression" || name == "flush_every_seconds";
     EXPECT_EQ(toml.find("\n" + name + " = ") != std::string::npos, !unset_optional) << key;
   }
   EXPECT_EQ(config_keys().size(), 68u);

@@ -26,12 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace cli_test;
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_info_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return fresh_scratch_dir("info", name); }
 
 // A thermal run (three fields) of about a second.
 const std::vector<std::string> kQuickRun = {

@@ -25,12 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace cli_test;
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_ownership_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return fresh_scratch_dir("ownership", name); }
 
 // A run of a few seconds (120 grains, a long strain), checkpointing often.
 const std::vector<std::string> kLongRun = {"--set", "grains.count=120",

@@ -24,12 +24,7 @@ using namespace cli_test;
 
 const std::string kAmbientCooling = std::string(GRANHEAT_SOURCE_DIR) + "/configs/scenarios/ambient_cooling.toml";
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_rows_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return fresh_scratch_dir("rows", name); }
 
 // Runs `config` small (120 grains, a short relaxation) with `extra` --set's.
 io::Hdf5File run_small(const fs::path& dir, const std::string& config, const std::vector<std::string>& extra) {

@@ -24,12 +24,7 @@ using namespace cli_test;
 
 const std::array<double, 3> kZero = {0, 0, 0};
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_thermal_keys_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return fresh_scratch_dir("thermal_keys", name); }
 
 // The ConfigError of parse_config(text, overrides); fails the test if accepted.
 ConfigError rejection(const std::string& text, const std::vector<std::string>& overrides) {

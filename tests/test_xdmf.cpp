@@ -26,12 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace cli_test;
 
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granheat_xdmf_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch_dir(const std::string& name) { return fresh_scratch_dir("xdmf", name); }
 
 std::vector<std::string> run_args(const fs::path& dir, const std::string& strain) {
   return {GRANHEAT_BINARY,
