@@ -33,6 +33,13 @@ def read_invocations(out):
         return [l.split() for l in f if l.strip() and not l.startswith("#")]
 
 
+def repository_relative(path):
+    """A path inside this checkout relative to it (the report names no machine's folders)."""
+    root = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+    full = os.path.normpath(os.path.abspath(path))
+    return os.path.relpath(full, root) if full.startswith(root + os.sep) else os.path.basename(full)
+
+
 def header(a, complete, partial, allruns, ref_run, ref, lag_runs):
     """Title, binary, runs, machine and wall times."""
     mach = read_kv(os.path.join(a.out, "machine.txt"))
@@ -41,6 +48,8 @@ def header(a, complete, partial, allruns, ref_run, ref, lag_runs):
     title = "Validation report" + (" (--quick)" if a.mode == "quick" else "")
     L.append(f"# {title}: Rognon et al. EPL 2010, Figs. 2-6, and the k_direct / k_sum cross-check\n")
     src = read_kv(os.path.join(a.out, "bin", "source.txt"))
+    if "binary" in src:
+        src["binary"] = repository_relative(src["binary"])
     L.append(f"Generated {time.strftime('%Y-%m-%d %H:%M:%S %Z')} by `validation/report.py` "
              f"(`validation/run.sh{' --quick' if a.mode == 'quick' else ''}`); granheat {ref_run['version']}, binary "
              f"{src.get('binary', '?')} (built {src.get('binary_time', '?')}, sha256 {src.get('sha256', '?')}..., "

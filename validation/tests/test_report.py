@@ -210,3 +210,16 @@ class TestStats(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestBinaryPath(unittest.TestCase):
+    """The report names the binary relative to the checkout, never by a machine's absolute folders."""
+
+    def test_binary_inside_the_checkout_is_relative(self):
+        from granheat_report.writer import repository_relative
+        root = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+        self.assertEqual(repository_relative(os.path.join(root, "build", "granheat")), os.path.join("build", "granheat"))
+
+    def test_binary_elsewhere_is_named_by_its_file_name(self):
+        from granheat_report.writer import repository_relative
+        self.assertEqual(repository_relative("/opt/somewhere/bin/granheat"), "granheat")
