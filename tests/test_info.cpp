@@ -139,7 +139,10 @@ steady_from_strain = 0.1
   }
 }
 
-// A run of several seconds, killed or stopped while it runs.
+// A run of several seconds, killed or stopped while it runs. Without
+// snapshots the run writes its file only at the flushes of its rows, so the
+// polling reader rarely meets it half-written (a failed H5Fopen of such a
+// file leaks inside HDF5 1.10, which the sanitize gate would report).
 std::vector<std::string> long_run(const fs::path& dir) {
   return {GRANHEAT_BINARY,
           "run",
@@ -153,7 +156,9 @@ std::vector<std::string> long_run(const fs::path& dir) {
           "--set",
           "output.every_strain=0.01",
           "--set",
-          "output.snapshot_every_strain=0.05",
+          "output.snapshot_every_strain=0",
+          "--set",
+          "output.flush_every_seconds=0.2",
           "--set",
           "preparation.relax_time=50"};
 }

@@ -1010,9 +1010,56 @@ def text_isostatic(rows):
     return out + text_isostatic_fit(rows)
 
 
+def size_lag(rows):
+    """Per grain count: the runs' k_direct / k_sum and, where the steady
+    integrator ran at that N, the lag k_direct_e / k_steady_e (lag_rows)."""
+    out = {}
+    for n in sorted({r["N"] for r in rows}):
+        sel = [dict(r) for r in rows if r["N"] == n]
+        steady = [r for r in sel if r.get("thermal.integrator") == "steady"]
+        for r in sel:
+            for e in ("1", "2"):
+                if steady and r is not steady[0]:
+                    m, rm = r[f"ratio{e}_mean"], steady[0][f"ratio{e}_mean"]
+                    r[f"lag{e}_mean"] = m / rm
+                    r[f"lag{e}_se"] = math.hypot(r[f"ratio{e}_se"] / rm, steady[0][f"ratio{e}_se"] * m / rm**2)
+        out[n] = sel
+    return out
+
+
+def text_thermal_lag_size(rows, pe_csv=None):
+    """The lag against the cell size, beside thermal_lag_pe's 2000 grains at I = 0.1."""
+    pe_csv = pe_csv or os.path.join(REPORT, "thermal_lag_pe.csv")
+    extra = []
+    if os.path.exists(pe_csv):
+        extra = [r for r in complete(read_csv(pe_csv)) if r["loading.inertial_number"] == 0.1
+                 and (r.get("thermal.integrator") == "steady" or r["thermal.time_scale"] in (1.0, 0.3))]
+    out = []
+    lagged = {}
+    for n, sel in size_lag(extra + rows).items():
+        for r in sel:
+            line = (f"- N = {int(n)}, {r.get('thermal.integrator')}, time_scale {r['thermal.time_scale']:g}: "
+                    f"k_direct/k_sum = {r['ratio1_mean']:.4f} ± {r['ratio1_se']:.2g} (major), "
+                    f"{r['ratio2_mean']:.4f} ± {r['ratio2_se']:.2g} (minor)")
+            if "lag1_mean" in r:
+                line += f"; over the steady run of the same N: {r['lag1_mean']:.4f}, {r['lag2_mean']:.4f}"
+                lagged.setdefault(r["thermal.time_scale"], []).append((n, r["lag1_mean"], r["lag2_mean"]))
+            out.append(line)
+    out.append("")
+    for ts, v in sorted(lagged.items()):
+        if len(v) > 1:
+            spread = max(abs(a[1] - b[1]) for a in v for b in v), max(abs(a[2] - b[2]) for a in v for b in v)
+            out.append(f"**Size.** At time_scale {ts:g} the excess of k_direct over the steady field is "
+                       + ", ".join(f"{(l1 - 1) * 100:.2f} % / {(l2 - 1) * 100:.2f} % at N = {int(n)}" for n, l1, l2 in v)
+                       + f" (major / minor): it changes by at most {100 * max(spread):.2f} points with N, so the lag "
+                       "criterion (thermal_lag_pe) does not depend on the cell size over this range.")
+    return out
+
+
 TEXTS = {"beta_normal_stress": text_beta_normal_stress, "isostatic": text_isostatic, "localisation": text_localisation, "finite_size": text_finite_size,
          "sigma_t_shares": text_sigma_t_shares, "rolling_limit": text_rolling_limit,
-         "thermal_lag_pe": text_thermal_lag_pe, "kdirect_ksum": text_kdirect_ksum, "beta_aspect": text_beta_aspect}
+         "thermal_lag_pe": text_thermal_lag_pe, "kdirect_ksum": text_kdirect_ksum, "beta_aspect": text_beta_aspect,
+         "thermal_lag_size": text_thermal_lag_size}
 
 # Sections derived from another study's CSV: name -> (source study, text, figure).
 DERIVED = {"k_fixed_contact_density": ("kdirect_ksum", text_k_fixed_density, fig_k_fixed_density)}

@@ -223,3 +223,30 @@ class TestBinaryPath(unittest.TestCase):
     def test_binary_elsewhere_is_named_by_its_file_name(self):
         from granheat_report.writer import repository_relative
         self.assertEqual(repository_relative("/opt/somewhere/bin/granheat"), "granheat")
+
+
+class TestThermalLagSize(unittest.TestCase):
+    """studies.text_thermal_lag_size: the lag is each run's k_direct / k_sum over the steady run's at the same N."""
+
+    def rows(self, n, excess):
+        base = {"N": n, "thermal.time_scale": 1.0, "ratio1_se": 0.001, "ratio2_se": 0.001, "loading.inertial_number": 0.1}
+        steady = dict(base, **{"thermal.integrator": "steady", "ratio1_mean": 0.90, "ratio2_mean": 0.80})
+        lagged = dict(base, **{"thermal.integrator": "explicit", "ratio1_mean": 0.90 * (1 + excess),
+                               "ratio2_mean": 0.80 * (1 + 2 * excess)})
+        return [steady, lagged]
+
+    def test_lag_over_the_steady_run_of_the_same_size(self):
+        from granheat_report import studies
+        by_n = studies.size_lag(self.rows(1000, 0.02) + self.rows(4000, 0.01))
+        lag = {n: [r for r in sel if "lag1_mean" in r][0] for n, sel in by_n.items()}
+        self.assertAlmostEqual(lag[1000]["lag1_mean"], 1.02)
+        self.assertAlmostEqual(lag[1000]["lag2_mean"], 1.04)
+        self.assertAlmostEqual(lag[4000]["lag1_mean"], 1.01)
+        self.assertFalse(any("lag1_mean" in r for sel in by_n.values() for r in sel
+                             if r["thermal.integrator"] == "steady"))
+
+    def test_size_sentence_reports_the_largest_change_with_n(self):
+        from granheat_report import studies
+        rows = self.rows(1000, 0.02) + self.rows(4000, 0.01)
+        text = "\n".join(studies.text_thermal_lag_size(rows, pe_csv=os.devnull + ".absent"))
+        self.assertIn("at most 2.00 points", text)  # minor: 4 % at N = 1000 against 2 % at N = 4000
